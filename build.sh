@@ -1,0 +1,29 @@
+#!/bin/bash
+# build.sh - Skinlab's one entry point.
+#   ./build.sh          build the C library (warnings are errors) and the add-on folder + zip in build/
+#   ./build.sh test     build, then run every test: C (plain, sanitizers, valgrind, fuzz), Python binding, Blender
+#   ./build.sh bench    build, then run the kernel and Blender benchmarks (results in build/bench/)
+#   ./build.sh demo     build, then render the default LBS-vs-DQS comparison into out/
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+JOBS="$(nproc 2>/dev/null || echo 2)"
+
+build() {
+  make -s -C csrc -j"$JOBS" lib            # -> build/lib/libskinlab.so
+  tools/package.sh                         # -> build/skinlab/ and build/skinlab-VERSION.zip
+}
+
+run_tests() {
+  build
+  tests/c/run.sh                           # unit tests; ASan+UBSan; valgrind; bounded libFuzzer run
+  python3 tests/python/run.py              # the ctypes binding from a plain python3
+  tests/blender/run.sh                     # headless tests on every Blender found (all required in CI)
+}
+
+case "${1:-build}" in
+  build) build ;;
+  test) run_tests ;;
+  bench) build; bench/run.sh ;;
+  demo) build; tools/demo.sh ;;
+  *) echo "usage: ./build.sh [build|test|bench|demo]" >&2; exit 2 ;;
+esac

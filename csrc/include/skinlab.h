@@ -1,0 +1,150 @@
+/* skinlab.h - the public ABI of libskinlab: Linear Blend and Dual Quaternion Skinning.
+ *
+ * Data path: bind once (validate, normalise, lay out), then deform every frame.
+ *
+ *   skl_context *ctx;  skl_context_create(0, 0, &ctx);            // worker pool, 0 = all cores
+ *   skl_bind *bind;    skl_bind_create(n_vertices, rest, NULL, offsets, bones, weights, n_bones, NULL, &bind);
+ *   skl_deform(ctx, bind, SKL_METHOD_DQS, matrices, n_bones, out_positions, NULL, n_vertices);
+ *   skl_bind_destroy(bind); skl_context_destroy(ctx);
+ *
+ * Conventions, for every function:
+ * - Every function that can fail returns an int32_t skl_result; SKL_OK is 0. skl_result_string() names a code.
+ * - On any error nothing is written to the caller's output buffers.
+ * - The caller owns every buffer it passes; the library copies what it keeps (a bind never points into caller memory).
+ * - Positions and normals are float32 xyz triples, tightly packed (3 floats a vertex).
+ * - A bone matrix is 3x4 row-major float32 (12 floats): p' = M[0..2][0..2] * p + M[0..2][3]; it maps the rest mesh to
+ *   the posed mesh, both in the mesh's own space (the caller folds the object and armature transforms in).
+ * - Finite values only: NaN or infinity anywhere is SKL_ERR_NOT_FINITE; a magnitude above SKL_MAX_ABS_VALUE is
+ *   SKL_ERR_OUT_OF_RANGE (so that no finite input can overflow to a NaN output).
+ * - Thread safety: a bind is immutable once created and may be used by several contexts at once. A context runs one
+ *   call at a time; a second concurrent call on the same context returns SKL_ERR_BUSY instead of racing.
+ * - Results are bitwise identical whatever the context's thread count, and whatever the order of a vertex's influences.
+ */
+#ifndef SKINLAB_H
+#define SKINLAB_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32)
+#define SKL_API __declspec(dllexport)
+#else
+#define SKL_API __attribute__((visibility("default")))
+#endif
+
+/* Bumped whenever a signature, a struct or a constant below changes meaning. */
+#define SKL_ABI_VERSION 1u
+
+/* Largest magnitude accepted for any position, normal, weight or matrix entry. */
+#define SKL_MAX_ABS_VALUE 1.0e15f
+/* Most influences one vertex may keep (after merging duplicate bones and dropping zero weights). */
+#define SKL_MAX_INFLUENCES 64u
+/* Most bones a bind may have. */
+#define SKL_MAX_BONES 65535u
+/* A vertex whose weight sum is at or below this stays at rest (Blender's Armature modifier does the same). */
+#define SKL_MIN_WEIGHT_SUM 1.0e-4f
+
+typedef enum skl_result {
+    SKL_OK = 0,
+    SKL_ERR_NULL_ARGUMENT = 1,       /* a required pointer is NULL */
+    SKL_ERR_INVALID_SIZE = 2,        /* a count is zero, too large, or disagrees with the bind */
+    SKL_ERR_BONE_INDEX = 3,          /* an influence names a bone >= n_bones */
+    SKL_ERR_OFFSETS = 4,             /* CSR offsets do not start at 0, decrease, or overrun */
+    SKL_ERR_NOT_FINITE = 5,          /* NaN or infinity in an input */
+    SKL_ERR_OUT_OF_RANGE = 6,        /* a negative weight, or a magnitude above SKL_MAX_ABS_VALUE */
+    SKL_ERR_TOO_MANY_INFLUENCES = 7, /* a vertex keeps more than SKL_MAX_INFLUENCES (set max_influences) */
+    SKL_ERR_METHOD = 8,              /* unknown skinning method */
+    SKL_ERR_NO_NORMALS = 9,          /* normals requested from a bind made without rest normals */
+    SKL_ERR_OPTIONS = 10,            /* an option is out of its range */
+    SKL_ERR_OUT_OF_MEMORY = 11,
+    SKL_ERR_THREADS = 12,            /* the worker pool could not be started */
+    SKL_ERR_BUSY = 13,               /* the context is already running a call on another thread */
+    SKL_RESULT_COUNT_ = 14
+} skl_result;
+
+typedef enum skl_method {
+    SKL_METHOD_LBS = 0, /* linear blend skinning; normals by the cofactor of the blended 3x3 */
+    SKL_METHOD_DQS = 1  /* dual quaternion linear blending (Kavan et al. 2007), scale as Blender 5.2 does it */
+} skl_method;
+
+/* Context flags. */
+#define SKL_CONTEXT_FORCE_SCALAR 1u /* never use the AVX2/FMA kernels (tests, benchmarks) */
+
+/* SIMD levels reported by skl_context_simd(). */
+#define SKL_SIMD_SCALAR 0u
+#define SKL_SIMD_AVX2 1u
+
+typedef struct skl_context skl_context;
+typedef struct skl_bind skl_bind;
+
+/* Optional bind settings. Zero-initialise, then set what you need; pass NULL for all defaults. */
+typedef struct skl_bind_options {
+    /* Keep only this many largest influences a vertex, renormalised; 0 keeps all (up to SKL_MAX_INFLUENCES). */
+    uint32_t max_influences;
+    uint32_t reserved0; /* must be 0 */
+    /* Optional, n_bones x 12 floats: each bone's rest matrix (bone space to mesh space, 3x4 row-major). DQS uses it
+     * to split a posed bone into rotation and scale in the bone's own frame, as Blender does; NULL splits each
+     * deform matrix in mesh space. Only bones whose deform matrix has scale, shear or reflection are affected. */
+    const float *bone_rest;
+} skl_bind_options;
+
+/* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. */
+SKL_API uint32_t skl_abi_version(void);
+
+/* Returns a static, NUL-terminated English message for a result code (never NULL; unknown codes get one too). */
+SKL_API const char *skl_result_string(int32_t code);
+
+/* Creates a context with a persistent worker pool of n_threads threads (0 = one a core; capped at 256).
+ * flags: 0 or SKL_CONTEXT_FORCE_SCALAR. Writes the new context to *out_ctx (set to NULL on error). */
+SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx);
+
+/* Stops the workers and frees the context. NULL is a no-op. Must not run while a call on ctx is in progress. */
+SKL_API void skl_context_destroy(skl_context *ctx);
+
+/* Returns the number of threads the context computes with (>= 1), or 0 for a NULL context. */
+SKL_API uint32_t skl_context_threads(const skl_context *ctx);
+
+/* Returns the SIMD level the context's kernels use (SKL_SIMD_SCALAR or SKL_SIMD_AVX2), chosen at run time. */
+SKL_API uint32_t skl_context_simd(const skl_context *ctx);
+
+/* Validates the skin and builds the kernels' layout.
+ * Reads: rest_positions[3*n_vertices]; rest_normals[3*n_vertices] (may be NULL: then no normals can be deformed);
+ *        offsets[n_vertices+1] (offsets[0] == 0, non-decreasing; vertex i's influences are offsets[i]..offsets[i+1]-1);
+ *        bone_indices[offsets[n_vertices]] (each < n_bones); weights[offsets[n_vertices]] (finite, >= 0);
+ *        options (may be NULL). Duplicate bones in one vertex are summed, zero weights dropped, weights normalised;
+ *        a vertex whose weight sum is <= SKL_MIN_WEIGHT_SUM stays at rest.
+ * Writes: *out_bind (NULL on error). Sizes: 1 <= n_vertices <= 2^31-1, 1 <= n_bones <= SKL_MAX_BONES. */
+SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, const float *rest_normals,
+                                const uint32_t *offsets, const uint32_t *bone_indices, const float *weights,
+                                size_t n_bones, const skl_bind_options *options, skl_bind **out_bind);
+
+/* Frees a bind. NULL is a no-op. */
+SKL_API void skl_bind_destroy(skl_bind *bind);
+
+/* Bind facts, for status displays and size checks; all return 0 for a NULL bind. */
+SKL_API size_t skl_bind_vertex_count(const skl_bind *bind);
+SKL_API size_t skl_bind_bone_count(const skl_bind *bind);
+/* Influences kept after merging, dropping and truncation (a vertex at rest counts 0). */
+SKL_API size_t skl_bind_influence_count(const skl_bind *bind);
+/* 1 if the bind holds rest normals, else 0. */
+SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind);
+/* Bytes the bind owns (its layout), and the bytes one deform reads from it. */
+SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
+
+/* Deforms the bound mesh by one pose.
+ * Reads: bone_matrices[12*n_bones] (n_bones must equal the bind's), the bind.
+ * Writes: out_positions[3*n_vertices]; out_normals[3*n_vertices] if not NULL (unit length, or zero where the
+ *         deformation is degenerate). n_vertices must equal the bind's. Outputs must not overlap the matrices.
+ * Returns SKL_ERR_NO_NORMALS if out_normals is given and the bind has no rest normals. */
+SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
+                           size_t n_bones, float *out_positions, float *out_normals, size_t n_vertices);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SKINLAB_H */
