@@ -1,0 +1,64 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Skinlab: Linear Blend and Dual Quaternion Skinning for Blender, computed by a C library.
+
+One package serves both worlds: bl_info below for legacy installs (Blender 3.4 to 4.1), blender_manifest.toml for
+4.2+ extensions. The scripting API (add, remove, deform, SkinlabError) is re-exported here.
+"""
+
+bl_info = {
+    "name": "Skinlab",
+    "author": "Skinlab authors",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "Properties > Object > Skinlab",
+    "description": "Linear Blend and Dual Quaternion Skinning computed by a C library",
+    "category": "Animation",
+}
+
+import importlib
+
+# Registered in this order, unregistered in reverse. A module joins by adding its name here and defining
+# register() / unregister().
+_MODULE_NAMES = (
+    "props",
+    "operators",
+    "ui",
+    "handlers",
+)
+
+_modules = []
+
+
+def _load_modules():
+    mods = []
+    for name in _MODULE_NAMES:
+        mods.append(importlib.import_module("." + name, __package__))
+    return mods
+
+
+def register():
+    global _modules
+    _modules = _load_modules()
+    done = []
+    try:
+        for mod in _modules:
+            mod.register()
+            done.append(mod)
+    except Exception:
+        # Leave Blender as it was: a half-registered add-on cannot be disabled cleanly.
+        for mod in reversed(done):
+            try:
+                mod.unregister()
+            except Exception:
+                pass
+        raise
+
+
+def unregister():
+    for mod in reversed(_modules):
+        mod.unregister()
+    _modules.clear()
+
+
+# The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
+from .api import SkinlabError, add, remove, deform, status  # noqa: E402,F401
