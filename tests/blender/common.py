@@ -32,10 +32,21 @@ def enable_addon():
     return mod
 
 
+# tests/blender/run.sh passes CI=true in as SKINLAB_CI (a chroot keeps only SKINLAB_* variables).
+IN_CI = os.environ.get("SKINLAB_CI", os.environ.get("CI", "")) == "true"
+
+
 def main():
-    """Run the calling script's test cases; exit 1 if any failed (Blender then exits 1 too)."""
+    """Run the calling script's test cases; exit 1 if any failed (Blender then exits 1 too).
+
+    In CI a skipped case fails the run too: a skip names a missing tool, and CI must have every tool.
+    sys.exit(1) here does make Blender exit 1 (checked on 3.4.1, 4.3.2 and 5.2.2)."""
     import __main__
     suite = unittest.defaultTestLoader.loadTestsFromModule(__main__)
     result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+    ok = result.wasSuccessful() and result.testsRun > 0
+    if IN_CI and result.skipped:
+        print("common.main: %d test case(s) skipped in CI, which counts as a failure" % len(result.skipped))
+        ok = False
     sys.stdout.flush()
-    sys.exit(0 if result.wasSuccessful() and result.testsRun > 0 else 1)
+    sys.exit(0 if ok else 1)
