@@ -124,3 +124,162 @@ class Worst:
 
     def __str__(self):
         return "%.3g (frame %s, vertex %d)" % (self.err, self.frame, self.vertex)
+
+
+def build_tube_rig(name="Tube", n_bones=4, rings=24, sides=12, length=4.0, radius=0.4):
+    """A tube along +Z bound to a chain of N bones with smooth two- and three-bone weights; returns (mesh, armature).
+
+    Made from nothing (bpy.data only) so the test owns every number: vertex groups in an order that is not the bone
+    order, weights that do not sum to 1, one group for a non-deform bone (must be ignored)."""
+    arm_data = bpy.data.armatures.new(name + "Arm")
+    arm = bpy.data.objects.new(name + "Arm", arm_data)
+    bpy.context.scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    seg = length / n_bones
+    prev = None
+    for b in range(n_bones):
+        eb = arm_data.edit_bones.new("B%d" % b)
+        eb.head = (0.0, 0.0, b * seg)
+        eb.tail = (0.0, 0.05 * b, (b + 1) * seg)  # a slight lean so the bone rolls are not all the same
+        eb.roll = 0.3 * b
+        if prev is not None:
+            eb.parent = prev
+            eb.use_connect = False
+        prev = eb
+    helper = arm_data.edit_bones.new("Helper")  # no deform: its group must not move anything
+    helper.head, helper.tail = (1.0, 0.0, 0.0), (1.0, 0.0, 1.0)
+    helper.use_deform = False
+    bpy.ops.object.mode_set(mode='OBJECT')
+
+    verts, faces = [], []
+    for r in range(rings + 1):
+        z = length * r / rings
+        for s in range(sides):
+            a = 2 * math.pi * s / sides
+            verts.append((radius * math.cos(a), radius * math.sin(a), z))
+    for r in range(rings):
+        for s in range(sides):
+            a, b = r * sides + s, r * sides + (s + 1) % sides
+            faces.append((a, b, b + sides, a + sides))
+    me = bpy.data.meshes.new(name)
+    me.from_pydata(verts, [], faces)
+    me.update()
+    obj = bpy.data.objects.new(name, me)
+    bpy.context.scene.collection.objects.link(obj)
+    groups = {}
+    for b in reversed(range(n_bones)):  # groups in reverse bone order
+        groups[b] = obj.vertex_groups.new(name="B%d" % b)
+    helper_group = obj.vertex_groups.new(name="Helper")
+    for i, (x, y, z) in enumerate(verts):
+        t = z / seg - 0.5  # position along the chain in bone units, bone centres at integers
+        for b in range(n_bones):
+            w = max(0.0, 1.0 - abs(t - b) / 1.5)  # overlaps up to three bones
+            if b == 0 and t < 0 or b == n_bones - 1 and t > n_bones - 1:
+                w = 1.0
+            if w > 0.0:
+                groups[b].add([i], w * (0.8 + 0.2 * (i % 3)), 'REPLACE')  # unnormalised on purpose
+        if i % 5 == 0:
+            helper_group.add([i], 0.7, 'REPLACE')
+    mod = obj.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    return obj, arm
+
+
+def keyframe_random_poses(arm, frames, seed, scale=True, max_angle=0.9, scale_range=(0.6, 1.5)):
+    """Keyframe a pseudo-random pose on every frame: rotations, non-uniform scales (if SCALE), a root offset."""
+    import random
+    rnd = random.Random(seed)
+    from mathutils import Quaternion, Vector
+    ad = arm.animation_data_create()
+    ad.use_nla = False
+    ad.action = None
+    for pb in arm.pose.bones:
+        pb.rotation_mode = 'QUATERNION'
+    for f in frames:
+        for i, pb in enumerate(arm.pose.bones):
+            axis = Vector((rnd.uniform(-1, 1), rnd.uniform(-1, 1), rnd.uniform(-1, 1)))
+            if axis.length < 1e-3:
+                axis = Vector((0, 0, 1))
+            pb.rotation_quaternion = Quaternion(axis.normalized(), rnd.uniform(-max_angle, max_angle))
+            if scale:
+                pb.scale = [rnd.uniform(*scale_range) for _ in range(3)]
+            else:
+                pb.scale = (1.0, 1.0, 1.0)
+            pb.location = [rnd.uniform(-0.2, 0.2) for _ in range(3)] if i == 0 else (0.0, 0.0, 0.0)
+            for path in ("rotation_quaternion", "scale", "location"):
+                pb.keyframe_insert(path, frame=f)
+    return ad.action
+
+
+TOL = {'LBS': 1e-5, 'DQS': 1e-4}  # of the rest mesh's bounding-box diagonal (issue 3's acceptance)
+
+
+def armature_frames(obj, frames, methods):
+    """Armature-modifier positions for every frame: {method: [array per frame]}; LBS = Preserve Volume off."""
+    mod = armature_modifier(obj)
+    out = {}
+    for method in methods:
+        mod.use_deform_preserve_volume = (method == 'DQS')
+        out[method] = []
+        for f in frames:
+            bpy.context.scene.frame_set(f)
+            out[method].append(evaluated_positions(obj))
+    mod.use_deform_preserve_volume = False
+    return out
+
+
+def skinlab_frames(skinlab, obj, arm, frames, method):
+    """Skinlab's positions for every frame, through its modifier and through skinlab.deform(); removes it after."""
+    skinlab.add(obj, method=method, armature=arm)
+    arm_mod = armature_modifier(obj)
+    if arm_mod is not None and (arm_mod.show_viewport or arm_mod.show_render):
+        raise AssertionError("skinlab.add left the Armature modifier on: the mesh would be deformed twice")
+    by_mod, by_api = [], []
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        by_mod.append(evaluated_positions(obj))
+        by_api.append(skinlab.deform(obj, depsgraph=bpy.context.evaluated_depsgraph_get(), method=method))
+    skinlab.remove(obj)
+    return by_mod, by_api
+
+
+def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2):
+    """Skinlab against the Armature modifier on every frame, both ways in (modifier, deform()).
+
+    Returns (report lines, lines over tolerance). Raises AssertionError where the comparison could not fail:
+    the frames must move the mesh, and Preserve Volume must change it when both methods are compared."""
+    rest = rest_positions(obj)
+    diag = bbox_diagonal(rest)
+    if not diag > 0.0:
+        raise AssertionError("%s: empty mesh" % label)
+    refs = armature_frames(obj, frames, methods)
+    motion = max(max_distance(p, rest)[0] for p in refs[methods[0]]) / diag
+    if not motion > min_motion:
+        raise AssertionError("%s: the frames do not move the mesh (%.3g of the diagonal)" % (label, motion))
+    if len(methods) == 2:
+        lbs_dqs = max(max_distance(a, b)[0] for a, b in zip(refs['LBS'], refs['DQS'])) / diag
+        if not lbs_dqs > 1e-6:
+            raise AssertionError("%s: Preserve Volume changes nothing (%.3g)" % (label, lbs_dqs))
+    report, over = [], []
+    for method in methods:
+        by_mod, by_api = skinlab_frames(skinlab, obj, arm, frames, method)
+        for way, got in (("modifier", by_mod), ("deform()", by_api)):
+            worst = Worst()
+            for f, r, g in zip(frames, refs[method], got):
+                err, v = max_distance(g, r)
+                worst.add(err / diag, f, v)
+            line = "%-36s %-8s %s %3d frames  max error / diagonal %s  (tol %g)" % (
+                label, way, method, len(frames), worst, TOL[method])
+            report.append(line)
+            if not worst.err <= TOL[method]:
+                over.append(line)
+    # skinlab.remove gave the Armature modifier back (Preserve Volume off): its positions must come out again.
+    if 'LBS' in refs:
+        mid = len(frames) // 2
+        bpy.context.scene.frame_set(frames[mid])
+        err, _ = max_distance(evaluated_positions(obj), refs['LBS'][mid])
+        if not err / diag <= 1e-7:
+            over.append("%s: after skinlab.remove the Armature modifier gives %.3g off its own reference"
+                        % (label, err / diag))
+    return report, over
