@@ -1,0 +1,246 @@
+"""Render an LBS-vs-DQS comparison: one copy of a character per method, side by side, the camera orbiting 360.
+
+    blender -b --factory-startup --python-exit-code 1 --python tools/turntable.py -- \
+        --input FILE|arm --methods lbs,dqs[,armature][,heat] --out DIR [--action NAME] [--frame N] [--pose P]
+        [--frames START:END] [--orbit-frames N] [--engine workbench|eevee|cycles] [--resolution WxH]
+        [--closeup BONE|auto] [--azimuth DEG] [--backend auto|skinlab|armature] [--fps N] [--no-video]
+
+Each column is rendered alone from the same orbiting camera with its label, and the tiles are joined into
+DIR/frames/frame_NNNN.png (orbit frame N, 1-based). --frames renders only part of the orbit (a farm job);
+the call that finds every orbit frame present writes DIR/contact_sheet.png and DIR/turntable.mp4.
+--closeup frames a joint (the elbow with 'auto') instead of the whole character, one frame unless
+--orbit-frames says otherwise. 'heat' is a column: the DQS result coloured by its distance to LBS.
+--pose is 'bone=rx,ry,rz;...' in degrees (bone-local XYZ Euler) or, for the arm, rest|bend120|twist180|bend90twist90.
+"""
+import argparse
+import os
+import sys
+import time
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from comparison import images, load, measure, methods, stage  # noqa: E402
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog='turntable.py', description=__doc__.split('\n\n')[0])
+    p.add_argument('--input', required=True, help='a .blend/.glb/.gltf/.fbx, a Pinocchio .obj, or "arm"')
+    p.add_argument('--methods', default='lbs,dqs', help='comma list of lbs, dqs, armature, armature-lbs, heat')
+    p.add_argument('--out', required=True, help='output folder')
+    p.add_argument('--action', help='action to play on the armature')
+    p.add_argument('--frame', type=int, help='scene frame to pose the character at')
+    p.add_argument('--pose', help="'bone=rx,ry,rz;...' degrees, or an arm pose name")
+    p.add_argument('--frames', help='START:END, the part of the orbit to render (1-based, inclusive)')
+    p.add_argument('--orbit-frames', type=int, help='frames in the full orbit (default 36, close-ups 1)')
+    p.add_argument('--engine', default='workbench', choices=stage.ENGINES)
+    p.add_argument('--resolution', default='320x240', help='WxH of one column')
+    p.add_argument('--samples', type=int, default=16, help='EEVEE/Cycles samples')
+    p.add_argument('--closeup', help='frame this bone\'s joint (its head) instead of the whole character; auto = elbow')
+    p.add_argument('--azimuth', type=float, default=-90.0, help='start azimuth in degrees (-90: camera at -Y)')
+    p.add_argument('--elevation', type=float, default=12.0)
+    p.add_argument('--backend', default='auto', choices=('auto', 'skinlab', 'armature'))
+    p.add_argument('--fps', type=int, default=12)
+    p.add_argument('--no-video', action='store_true', help='skip the contact sheet and the video')
+    a = p.parse_args(argv)
+    try:
+        w, h = (int(v) for v in a.resolution.lower().split('x'))
+    except ValueError:
+        p.error('--resolution wants WxH, e.g. 320x240')
+    if not (8 <= w <= 4096 and 8 <= h <= 4096):
+        p.error('--resolution out of range 8..4096')
+    a.width, a.height = w + (w % 2), h + (h % 2)  # H.264 wants even sizes
+    a.keys = [k.strip() for k in a.methods.split(',') if k.strip()]
+    if not a.keys:
+        p.error('--methods is empty')
+    bad = [k for k in a.keys if k not in methods.KEYS + ('heat',)]
+    if bad:
+        p.error('unknown method(s) %s; choose from %s, heat' % (', '.join(bad), ', '.join(methods.KEYS)))
+    if a.orbit_frames is None:
+        a.orbit_frames = 1 if a.closeup else 36
+    if a.orbit_frames < 1:
+        p.error('--orbit-frames must be >= 1')
+    a.first, a.last = 1, a.orbit_frames
+    if a.frames:
+        try:
+            s, e = a.frames.split(':')
+            a.first, a.last = int(s or 1), int(e or a.orbit_frames)
+        except ValueError:
+            p.error('--frames wants START:END')
+        if not 1 <= a.first <= a.last <= a.orbit_frames:
+            p.error('--frames %s outside the orbit 1:%d' % (a.frames, a.orbit_frames))
+    return a
+
+
+def pose_character(a, rig):
+    scene = bpy.context.scene
+    if a.action:
+        act = bpy.data.actions.get(a.action)
+        if act is None:
+            raise load.InputError('no action %r (the file has: %s)' % (a.action, ', '.join(x.name for x in bpy.data.actions) or 'none'))
+        from comparison import compat
+        compat.assign_action(rig, act)
+        if a.frame is None:
+            a.frame = int(act.frame_range[0])
+    if a.frame is not None:
+        scene.frame_set(a.frame)
+    pose = load.parse_pose(a.pose if a.pose else ('twist180' if a.input == 'arm' else ''))
+    if pose:
+        # Freeze the evaluated frame into the bones, then pose on top: the action must not overwrite it at render.
+        if rig.animation_data:
+            rig.animation_data.action = None
+        load.apply_pose(rig, pose)
+    return pose
+
+
+def attribution(path):
+    """The data/README.md rows that name the input file, so the output carries its license."""
+    path = os.path.abspath(path)
+    data = os.path.join(REPO, 'data')
+    if not path.startswith(data + os.sep):
+        return None
+    rel = os.path.relpath(path, data)
+    key = rel.split(os.sep)[0] + '/' + os.path.basename(path) if os.sep in rel else rel
+    rows = [ln for ln in open(os.path.join(data, 'README.md'), encoding='utf-8')
+            if ln.startswith('|') and (key in ln or (rel.split(os.sep)[0] + '/' + rel.split(os.sep)[1] + '/') in ln)]
+    head = [ln for ln in open(os.path.join(data, 'README.md'), encoding='utf-8') if ln.startswith('| file')][:1]
+    if not rows:
+        return None
+    return ('Input: data/%s, made by other people (from Skinlab\'s data/README.md):\n\n' % rel.replace(os.sep, '/')
+            + ''.join(head) + '|---|---|---|---|---|\n' + ''.join(rows))
+
+
+def heat_column(cols, meshes, rig, scene, backend):
+    """A DQS copy coloured by |LBS - DQS| per vertex; returns (column, largest distance)."""
+    src = next((c for c in cols if c.key == 'dqs'), None)
+    col = methods.columns_for(['dqs'], backend)[0]
+    col.key, col.label = 'heat', 'heat |LBS-DQS|'
+    methods.make_column(col, meshes, rig, scene)
+    dg = bpy.context.evaluated_depsgraph_get()
+    dmax = 0.0
+    dists = []
+    for ob in col.objects:
+        d = measure.distances(methods.local_positions(ob, col, dg, 'LBS'), methods.local_positions(ob, col, dg, 'DQS'))
+        s = ob.matrix_world.to_scale()
+        d = [x * max(abs(s.x), abs(s.y), abs(s.z)) for x in d]  # in world units
+        dists.append(d)
+        dmax = max(dmax, max(d) if d else 0.0)
+    for ob, d in zip(col.objects, dists):
+        from comparison import compat
+        attr = compat.new_color_attribute(ob.data, stage.HEAT_ATTR)
+        attr.data.foreach_set('color', measure.heat_colors(d, dmax))
+    col.label = 'heat: max %.3g' % dmax
+    del src
+    return col, dmax
+
+
+def main(argv):
+    a = parse_args(argv)
+    t0 = time.perf_counter()
+    os.makedirs(a.out, exist_ok=True)
+    meshes, rig = load.load(a.input if a.input == 'arm' else os.path.abspath(a.input))
+    scene = bpy.context.scene
+    pose = pose_character(a, rig)
+    keys = [k for k in a.keys if k != 'heat']
+    cols = methods.columns_for(keys, a.backend)
+    for c in cols:
+        methods.make_column(c, meshes, rig, scene)
+    heat_max = None
+    if 'heat' in a.keys:
+        hc, heat_max = heat_column(cols, meshes, rig, scene, a.backend)
+        cols.insert(a.keys.index('heat'), hc)
+    for ob in meshes:
+        ob.hide_render = True
+        ob.hide_viewport = True
+    stage.setup_render(scene, a.engine, a.width, a.height, a.samples)
+    for c in cols:
+        if c.key == 'heat':
+            stage.shade_heat(c.objects)
+        else:
+            stage.shade_grey(c.objects)
+    if 'heat' in a.keys and a.engine == 'workbench':
+        pass  # Workbench shows the heat colours through the per-render colour mode below
+
+    # Frame what every column shows, in world space, at this pose.
+    dg = bpy.context.evaluated_depsgraph_get()
+    joint = None
+    if a.closeup:
+        joint = load.find_elbow(rig) if a.closeup == 'auto' else a.closeup
+        if joint is None or joint not in rig.pose.bones:
+            raise load.InputError('no joint %r to close up on (bones: %s)' % (a.closeup, ', '.join(b.name for b in rig.data.bones)))
+        pb = rig.pose.bones[joint]
+        center = rig.matrix_world @ pb.head
+        parent_len = pb.parent.length if pb.parent else pb.length
+        radius = 0.6 * max(pb.length, parent_len) * max(rig.matrix_world.to_scale())
+    else:
+        pts = []
+        for c in cols:
+            for ob in c.objects:
+                pts.extend(methods.to_world(ob, methods.local_positions(ob, c, dg))[::7])
+        center, radius, half_height = stage.cylinder_bounds(pts)
+    if a.engine != 'workbench':
+        stage.add_lights(scene, center, radius)
+    cam = stage.Camera(scene, center, radius, elevation=a.elevation, height=None if a.closeup else half_height)
+    label = cam.add_label()
+
+    print('turntable: %s, %d vertices, columns %s, backend %s, engine %s, pose %s, frames %d:%d of %d'
+          % (a.input, sum(len(m.data.vertices) for m in meshes), ', '.join(c.label for c in cols),
+             ','.join(sorted({c.backend for c in cols})), a.engine, pose or 'as animated', a.first, a.last, a.orbit_frames))
+    frames_dir = os.path.join(a.out, 'frames')
+    tiles_dir = os.path.join(a.out, 'tiles')
+    os.makedirs(frames_dir, exist_ok=True)
+    os.makedirs(tiles_dir, exist_ok=True)
+    todo = range(a.first, a.last + 1)
+    for n, i in enumerate(todo, 1):
+        ts = time.perf_counter()
+        az = cam.orbit(i - 1, a.orbit_frames, a.azimuth)
+        tiles = []
+        for c in cols:
+            for other in cols:
+                other.collection.hide_render = other is not c
+            label.data.body = c.label
+            if a.engine == 'workbench':
+                scene.display.shading.color_type = 'VERTEX' if c.key == 'heat' else 'OBJECT'
+            path = os.path.join(tiles_dir, '%s_%04d.png' % (c.key, i))
+            scene.render.filepath = path
+            bpy.ops.render.render(write_still=True)
+            tiles.append(images.load(path))
+        out = os.path.join(frames_dir, 'frame_%04d.png' % i)
+        images.save(out, *images.hstack(tiles))
+        print('frame %d/%d (orbit %d of %d, azimuth %.0f deg) %.2fs -> %s'
+              % (n, len(todo), i, a.orbit_frames, az, time.perf_counter() - ts, out))
+        sys.stdout.flush()
+
+    all_frames = [os.path.join(frames_dir, 'frame_%04d.png' % i) for i in range(1, a.orbit_frames + 1)]
+    written = [out_path for out_path in all_frames if os.path.isfile(out_path)]
+    if not a.no_video and len(written) == len(all_frames):
+        step = max(1, len(all_frames) // 12)
+        frame_aspect = (a.width * len(cols)) / a.height
+        sheet_cols = max(1, min(6, round((18.0 / frame_aspect) ** 0.5)))  # 12 frames in a sheet about 3:2
+        sheet = images.contact_sheet(all_frames[::step][:12], os.path.join(a.out, 'contact_sheet.png'), cols=sheet_cols)
+        print('contact sheet -> %s' % sheet)
+        if len(all_frames) > 1:
+            vid = images.video(all_frames, os.path.join(a.out, 'turntable.mp4'), a.fps)
+            print('video -> %s' % vid)
+    elif not a.no_video:
+        print('contact sheet and video wait for all %d orbit frames (%d present)' % (len(all_frames), len(written)))
+    text = attribution(a.input) if a.input != 'arm' else None
+    if text:
+        with open(os.path.join(a.out, 'ATTRIBUTION.md'), 'w', encoding='utf-8') as f:
+            f.write(text)
+    with open(os.path.join(a.out, 'info.txt'), 'w', encoding='utf-8') as f:
+        f.write('input %s\ncolumns %s\nbackend %s\nengine %s\npose %s\naction %s frame %s\nheat max %s\nblender %s\n' % (
+            a.input, ', '.join(c.label for c in cols), ','.join(sorted({c.backend for c in cols})), a.engine,
+            pose, a.action, a.frame, heat_max, bpy.app.version_string))
+    print('turntable done in %.1fs: %s' % (time.perf_counter() - t0, os.path.abspath(a.out)))
+
+
+if __name__ == '__main__':
+    argv = sys.argv[sys.argv.index('--') + 1:] if '--' in sys.argv else []
+    try:
+        main(argv)
+    except load.InputError as e:
+        print('turntable.py: error: %s' % e, file=sys.stderr)
+        sys.exit(2)
