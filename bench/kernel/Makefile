@@ -1,0 +1,31 @@
+# bench/kernel/Makefile - the kernel benchmark, linked against build/lib/libskinlab.so.
+#   make -C bench/kernel            -> build/bench/bench_kernel
+#   make -C bench/kernel objects    compile only (no library needed)
+# Warnings are errors, as for the library.
+REPO := $(abspath ../..)
+OUT := $(REPO)/build/bench
+OBJ := $(OUT)/obj
+LIBDIR ?= $(REPO)/build/lib
+CC ?= cc
+WARN := -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wsign-conversion -Wstrict-prototypes \
+        -Wmissing-prototypes -Wcast-qual -Wvla -Wformat=2 -Wundef
+CFLAGS ?= -O2 -g
+ALL_CFLAGS := -std=c11 $(CFLAGS) $(WARN) -I$(REPO)/csrc/include -pthread
+SRCS := main.c mesh.c stream.c check.c
+OBJS := $(SRCS:%.c=$(OBJ)/%.o)
+
+.PHONY: all objects clean
+all: $(OUT)/bench_kernel
+objects: $(OBJS)
+
+$(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
+	$(CC) $(ALL_CFLAGS) -DBENCH_CFLAGS='"$(CC) $(ALL_CFLAGS)"' -c $< -o $@
+
+$(OUT)/bench_kernel: $(OBJS) $(LIBDIR)/libskinlab.so
+	$(CC) $(ALL_CFLAGS) -o $@ $(OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
+
+$(OBJ):
+	mkdir -p $@
+
+clean:
+	rm -rf $(OBJ) $(OUT)/bench_kernel

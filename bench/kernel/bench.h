@@ -1,0 +1,57 @@
+/* bench.h - shared pieces of the kernel benchmark (bench/kernel/): meshes, poses, the streaming reference, checks. */
+#ifndef SKL_BENCH_H
+#define SKL_BENCH_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* A skin in the shape skl_bind_create() takes, plus what the benchmark reports about it. */
+typedef struct bench_mesh {
+    char name[32];         /* short id used in the JSON ("tree", "cesiumman") */
+    char description[160]; /* one line for the tables */
+    size_t n_vertices;
+    size_t n_bones;
+    float *positions; /* 3 n */
+    float *normals;   /* 3 n, unit */
+    uint32_t *offsets; /* n + 1 */
+    uint32_t *bones;   /* offsets[n] */
+    float *weights;    /* offsets[n] */
+    double extent;     /* largest bounding-box side, for tolerances and pose translations */
+} bench_mesh;
+
+/* Synthetic: a tube swept along a branching 64-bone tree; each vertex weighted to its 4 nearest bones (jittered). */
+int bench_mesh_tree(size_t n_vertices, size_t n_bones, uint64_t seed, bench_mesh *out);
+/* A character read from extract_glb.py's file, tiled (copies offset in space, same bones) up to >= n_vertices. */
+int bench_mesh_tiled(const char *path, size_t n_vertices, bench_mesh *out);
+void bench_mesh_free(bench_mesh *mesh);
+
+/* n_poses x n_bones x 12 floats of rigid bone matrices: random rotations (up to 90 degrees about a random axis) and
+ * translations (up to 10% of the extent), from a fixed seed. Caller frees. */
+float *bench_poses(size_t n_bones, size_t n_poses, double extent, uint64_t seed);
+
+/* Streaming reference: a pool of n_threads threads that together read `read_bytes` and write `write_bytes`
+ * (memcpy for the overlap, a read loop for the rest), so one call moves what one deform must move. */
+typedef struct bench_stream bench_stream;
+bench_stream *bench_stream_create(unsigned n_threads, size_t read_bytes, size_t write_bytes);
+void bench_stream_run(bench_stream *s);
+void bench_stream_destroy(bench_stream *s);
+
+/* Reference results in double for a sample of vertices; largest errors against the kernel's output. */
+typedef struct bench_check {
+    size_t checked;         /* vertices compared */
+    double max_pos_error;   /* absolute, mesh units */
+    double max_normal_error; /* absolute, on unit vectors; 0 when normals were not compared */
+} bench_check;
+/* method: SKL_METHOD_LBS or SKL_METHOD_DQS; normals may be NULL. DQS skips vertices whose bone quaternions do not
+ * lie clearly in one hemisphere (where the sign choice, and so the answer, depends on the convention). */
+bench_check bench_check_deform(const bench_mesh *mesh, int method, const float *matrices, const float *positions,
+                               const float *normals, size_t n_samples);
+
+double bench_now(void); /* seconds, monotonic */
+void *bench_alloc(size_t bytes); /* 64-byte aligned, zeroed (pages touched); exits on failure */
+
+/* splitmix64: small, fixed-seed, reproducible everywhere. */
+uint64_t bench_rand_u64(uint64_t *state);
+double bench_rand01(uint64_t *state); /* [0, 1) */
+
+#endif

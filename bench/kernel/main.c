@@ -1,0 +1,576 @@
+/* main.c - Skinlab's kernel benchmark: LBS and DQS throughput against a streaming reference.
+ *
+ *   build/bench/bench_kernel [--vertices N] [--runs R] [--threads 1,2] [--skin FILE] [--out DIR]
+ *
+ * For each mesh (a synthetic tree tube; a real character tiled), each output set (positions; positions+normals),
+ * each thread count (one context each) and each SIMD level (default; SKL_CONTEXT_FORCE_SCALAR), the cases of one
+ * group (stream, LBS, DQS) are timed round-robin, so drifting machine load hits them alike: warm-up rounds first,
+ * then the median of R rounds. Writes OUT/kernel.json and OUT/kernel.md. */
+#define _POSIX_C_SOURCE 200809L
+#include "bench.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "skinlab.h"
+
+#ifndef BENCH_CFLAGS
+#define BENCH_CFLAGS "unknown"
+#endif
+#if defined(__clang__)
+#define BENCH_COMPILER "clang " __clang_version__
+#elif defined(__GNUC__)
+#define BENCH_COMPILER "gcc " __VERSION__
+#else
+#define BENCH_COMPILER "unknown"
+#endif
+
+#define MAX_RUNS 101
+#define MAX_THREADS 8 /* thread counts, not threads */
+#define N_POSES 4
+#define WARMUP 2
+#define SEED ((uint64_t)0x5EED2026u)
+#define LBS_STREAM_TARGET 0.5 /* LBS on all threads moves at least half as fast as plain copies */
+#define DQS_LBS_TARGET 1.3    /* DQS costs at most 1.3 times LBS */
+
+typedef struct options {
+    size_t n_vertices;
+    int runs;
+    unsigned threads[MAX_THREADS];
+    int n_threads;
+    const char *skin;
+    const char *out_dir;
+} options;
+
+enum { KIND_STREAM = -1 }; /* else an skl_method */
+
+typedef struct result {
+    int mesh, normals, scalar, kind;
+    unsigned threads;
+    unsigned simd; /* what the context reported */
+    double median_ms, min_ms;
+    size_t bytes_read, bytes_written;
+} result;
+
+typedef struct check_row {
+    int mesh, method, normals;
+    bench_check ref;
+    int threads_identical;    /* 1-thread and all-thread outputs bitwise equal (default and scalar) */
+    double scalar_vs_simd;    /* largest |difference|, positions and normals */
+    double tolerance;
+    int pass;
+} check_row;
+
+typedef struct mesh_info {
+    bench_mesh mesh;
+    size_t influences;
+    size_t bind_bytes[2]; /* without, with normals */
+    double bind_ms[2];
+} mesh_info;
+
+static result g_results[512];
+static int g_n_results;
+static check_row g_checks[16];
+static int g_n_checks;
+
+static void die_skl(const char *what, int32_t rc)
+{
+    fprintf(stderr, "bench: %s failed: %s (%d)\n", what, skl_result_string(rc), (int)rc);
+    exit(1);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static double min_of(const double *v, int n)
+{
+    double m = v[0];
+    for (int i = 1; i < n; i++)
+        m = v[i] < m ? v[i] : m;
+    return m;
+}
+
+static void parse_threads(const char *s, options *o)
+{
+    o->n_threads = 0;
+    while (*s && o->n_threads < MAX_THREADS) {
+        char *end;
+        unsigned long t = strtoul(s, &end, 10);
+        if (end == s || t < 1 || t > 256) {
+            fprintf(stderr, "bench: bad --threads list\n");
+            exit(2);
+        }
+        o->threads[o->n_threads++] = (unsigned)t;
+        s = *end == ',' ? end + 1 : end;
+    }
+}
+
+static options parse_args(int argc, char **argv)
+{
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    options o = {1000000, 9, {1}, 1, "build/bench/cesiumman.skin", "build/bench"};
+    if (ncpu > 1)
+        o.threads[o.n_threads++] = (unsigned)ncpu;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!v) {
+            fprintf(stderr, "usage: bench_kernel [--vertices N] [--runs R] [--threads 1,2] [--skin F] [--out DIR]\n");
+            exit(2);
+        }
+        if (!strcmp(a, "--vertices"))
+            o.n_vertices = (size_t)strtoull(v, NULL, 10);
+        else if (!strcmp(a, "--runs"))
+            o.runs = atoi(v);
+        else if (!strcmp(a, "--threads"))
+            parse_threads(v, &o);
+        else if (!strcmp(a, "--skin"))
+            o.skin = v;
+        else if (!strcmp(a, "--out"))
+            o.out_dir = v;
+        else {
+            fprintf(stderr, "bench: unknown option %s\n", a);
+            exit(2);
+        }
+        i++;
+    }
+    if (o.n_vertices < 1000 || o.runs < 1 || o.runs > MAX_RUNS) {
+        fprintf(stderr, "bench: --vertices must be >= 1000 and --runs 1..%d\n", MAX_RUNS);
+        exit(2);
+    }
+    return o;
+}
+
+static void cpu_model(char *out, size_t size)
+{
+    snprintf(out, size, "unknown");
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f)
+        return;
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+        if (!strncmp(line, "model name", 10)) {
+            char *c = strchr(line, ':');
+            if (c) {
+                c += strspn(c + 1, " \t") + 1;
+                c[strcspn(c, "\n")] = 0;
+                snprintf(out, size, "%s", c);
+            }
+            break;
+        }
+    }
+    fclose(f);
+}
+
+static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out)
+{
+    const bench_mesh *m = &mi->mesh;
+    double t[3];
+    *out = NULL;
+    for (int r = 0; r < 3; r++) {
+        skl_bind *b = NULL;
+        double t0 = bench_now();
+        int32_t rc = skl_bind_create(m->n_vertices, m->positions, with_normals ? m->normals : NULL, m->offsets,
+                                     m->bones, m->weights, m->n_bones, NULL, &b);
+        t[r] = 1e3 * (bench_now() - t0);
+        if (rc != SKL_OK)
+            die_skl("skl_bind_create", rc);
+        if (*out)
+            skl_bind_destroy(*out);
+        *out = b;
+    }
+    mi->bind_ms[with_normals] = median(t, 3);
+    mi->bind_bytes[with_normals] = skl_bind_memory_bytes(*out);
+    mi->influences = skl_bind_influence_count(*out);
+}
+
+static double max_abs_diff(const float *a, const float *b, size_t n)
+{
+    double m = 0;
+    for (size_t i = 0; i < n; i++) {
+        double d = (double)a[i] - (double)b[i];
+        d = d < 0 ? -d : d;
+        m = d > m ? d : m;
+    }
+    return m;
+}
+
+static void deform_or_die(skl_context *ctx, const skl_bind *b, int method, const float *mtx, size_t nb, float *pos,
+                          float *nrm, size_t n)
+{
+    int32_t rc = skl_deform(ctx, b, method, mtx, nb, pos, nrm, n);
+    if (rc != SKL_OK)
+        die_skl("skl_deform", rc);
+}
+
+/* Reference check, thread-count invariance and scalar-vs-SIMD difference for one bind and output set. */
+static void run_checks(int mi_index, const mesh_info *mi, const skl_bind *b, int normals, skl_context *ctx[][2],
+                       int n_ctx, const float *poses)
+{
+    const bench_mesh *m = &mi->mesh;
+    size_t n3 = 3 * m->n_vertices;
+    float *p[2][2], *nr[2][2]; /* [first/last thread count][simd/scalar] */
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            p[i][j] = bench_alloc(n3 * sizeof(float));
+            nr[i][j] = normals ? bench_alloc(n3 * sizeof(float)) : NULL;
+        }
+    for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++) {
+        for (int i = 0; i < 2; i++)
+            for (int j = 0; j < 2; j++)
+                deform_or_die(ctx[i ? n_ctx - 1 : 0][j], b, method, poses, m->n_bones, p[i][j], nr[i][j],
+                              m->n_vertices);
+        check_row *c = &g_checks[g_n_checks++];
+        c->mesh = mi_index, c->method = method, c->normals = normals;
+        c->ref = bench_check_deform(m, method, poses, p[1][0], nr[1][0], 4096);
+        c->threads_identical = !memcmp(p[0][0], p[1][0], n3 * sizeof(float)) &&
+                               !memcmp(p[0][1], p[1][1], n3 * sizeof(float)) &&
+                               (!normals || (!memcmp(nr[0][0], nr[1][0], n3 * sizeof(float)) &&
+                                             !memcmp(nr[0][1], nr[1][1], n3 * sizeof(float))));
+        c->scalar_vs_simd = max_abs_diff(p[1][0], p[1][1], n3);
+        if (normals) {
+            double d = max_abs_diff(nr[1][0], nr[1][1], n3);
+            c->scalar_vs_simd = d > c->scalar_vs_simd ? d : c->scalar_vs_simd;
+        }
+        c->tolerance = 1e-5 * m->extent + 1e-6; /* a few float32 ulps of the mesh's size */
+        c->pass = c->ref.checked > 0 && c->ref.max_pos_error <= c->tolerance && c->ref.max_normal_error <= 1e-3 &&
+                  c->threads_identical;
+    }
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            free(p[i][j]), free(nr[i][j]);
+}
+
+/* One group: the stream and the four deform cases on one thread count, timed round-robin. */
+static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int normals, skl_context *ctx[2],
+                      unsigned threads, const float *poses, int runs)
+{
+    const bench_mesh *m = &mi->mesh;
+    size_t n = m->n_vertices;
+    size_t bytes_read = skl_bind_memory_bytes(b) + 12 * sizeof(float) * m->n_bones;
+    size_t bytes_written = (normals ? 6 : 3) * sizeof(float) * n;
+    float *pos = bench_alloc(3 * n * sizeof(float)), *nrm = normals ? bench_alloc(3 * n * sizeof(float)) : NULL;
+    bench_stream *s = bench_stream_create(threads, bytes_read, bytes_written);
+    if (!s) {
+        fprintf(stderr, "bench: cannot start the stream pool\n");
+        exit(1);
+    }
+    enum { N_CASES = 5 };
+    const int kinds[N_CASES] = {KIND_STREAM, SKL_METHOD_LBS, SKL_METHOD_DQS, SKL_METHOD_LBS, SKL_METHOD_DQS};
+    const int scalar[N_CASES] = {0, 0, 0, 1, 1};
+    static double t[N_CASES][MAX_RUNS];
+    for (int r = -WARMUP; r < runs; r++) {
+        const float *mtx = poses + 12 * m->n_bones * (size_t)((r + WARMUP) % N_POSES);
+        for (int c = 0; c < N_CASES; c++) {
+            double t0 = bench_now();
+            if (kinds[c] == KIND_STREAM)
+                bench_stream_run(s);
+            else
+                deform_or_die(ctx[scalar[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
+            double dt = 1e3 * (bench_now() - t0);
+            if (r >= 0)
+                t[c][r] = dt;
+        }
+    }
+    for (int c = 0; c < N_CASES; c++) {
+        result *res = &g_results[g_n_results++];
+        res->mesh = mi_index, res->normals = normals, res->scalar = scalar[c], res->kind = kinds[c];
+        res->threads = threads;
+        res->simd = kinds[c] == KIND_STREAM ? SKL_SIMD_SCALAR : skl_context_simd(ctx[scalar[c]]);
+        res->min_ms = min_of(t[c], runs);
+        res->median_ms = median(t[c], runs);
+        res->bytes_read = bytes_read, res->bytes_written = bytes_written;
+    }
+    bench_stream_destroy(s);
+    free(pos);
+    free(nrm);
+}
+
+static const result *find(int mesh, int normals, unsigned threads, int scalar, int kind)
+{
+    for (int i = 0; i < g_n_results; i++) {
+        const result *r = &g_results[i];
+        if (r->mesh == mesh && r->normals == normals && r->threads == threads && r->kind == kind &&
+            (kind == KIND_STREAM || r->scalar == scalar))
+            return r;
+    }
+    return NULL;
+}
+
+static const char *outputs_name(int normals) { return normals ? "positions+normals" : "positions"; }
+static const char *simd_name(unsigned simd) { return simd == SKL_SIMD_AVX2 ? "avx2" : "scalar"; }
+static const char *kind_name(int kind)
+{
+    return kind == KIND_STREAM ? "stream" : kind == SKL_METHOD_LBS ? "LBS" : "DQS";
+}
+
+typedef struct target_row {
+    const char *name;
+    int mesh, normals;
+    unsigned threads;
+    double value, limit;
+    int pass;
+} target_row;
+
+static int collect_targets(const options *o, int n_meshes, target_row *rows)
+{
+    int n = 0;
+    unsigned all = o->threads[o->n_threads - 1];
+    for (int mi = 0; mi < n_meshes; mi++)
+        for (int nr = 0; nr < 2; nr++) {
+            const result *lbs = find(mi, nr, all, 0, SKL_METHOD_LBS), *st = find(mi, nr, all, 0, KIND_STREAM);
+            double f = st->median_ms / lbs->median_ms;
+            rows[n++] = (target_row){"LBS, all threads, >= 0.5 of the streaming limit", mi, nr, all, f,
+                                     LBS_STREAM_TARGET, f >= LBS_STREAM_TARGET};
+            for (int ti = 0; ti < o->n_threads; ti++) {
+                unsigned th = o->threads[ti];
+                double q = find(mi, nr, th, 0, SKL_METHOD_DQS)->median_ms / find(mi, nr, th, 0, SKL_METHOD_LBS)->median_ms;
+                rows[n++] = (target_row){"DQS time <= 1.3 x LBS time", mi, nr, th, q, DQS_LBS_TARGET, q <= DQS_LBS_TARGET};
+            }
+        }
+    return n;
+}
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fputc('\\', f), fputc(*s, f);
+        else if ((unsigned char)*s < 0x20)
+            fprintf(f, "\\u%04x", (unsigned)(unsigned char)*s);
+        else
+            fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static void write_json(const char *path, const options *o, const mesh_info *meshes, int n_meshes, const char *cpu,
+                       const char *date, unsigned lib_simd, const target_row *targets, int n_targets)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        exit(1);
+    }
+    fprintf(f, "{\n  \"benchmark\": \"skinlab kernel\",\n  \"date\": \"%s\",\n  \"cpu\": ", date);
+    json_string(f, cpu);
+    fprintf(f, ",\n  \"logical_cpus\": %ld,\n  \"compiler\": ", sysconf(_SC_NPROCESSORS_ONLN));
+    json_string(f, BENCH_COMPILER);
+    fprintf(f, ",\n  \"cflags\": ");
+    json_string(f, BENCH_CFLAGS);
+    fprintf(f, ",\n  \"abi_version\": %u,\n  \"library_simd\": \"%s\",\n", skl_abi_version(), simd_name(lib_simd));
+    fprintf(f, "  \"poses\": \"rigid: per bone a random rotation (up to 90 degrees, random axis) and translation (up "
+               "to 10%% of the extent), seed 0x%llx, %d poses cycled; DQS takes its no-scale path\",\n",
+            (unsigned long long)SEED, N_POSES);
+    fprintf(f, "  \"warmup_rounds\": %d,\n  \"runs\": %d,\n  \"threads\": [", WARMUP, o->runs);
+    for (int i = 0; i < o->n_threads; i++)
+        fprintf(f, "%s%u", i ? ", " : "", o->threads[i]);
+    fprintf(f, "],\n  \"stream_reference\": \"memcpy of min(read, write) bytes plus a read loop over the rest (or a "
+               "fill), on a persistent pool of the same thread count; read = skl_bind_memory_bytes + 48 bytes a bone, "
+               "written = 12 (24 with normals) bytes a vertex\",\n  \"meshes\": [\n");
+    for (int i = 0; i < n_meshes; i++) {
+        const mesh_info *mi = &meshes[i];
+        fprintf(f, "    {\"name\": \"%s\", \"description\": ", mi->mesh.name);
+        json_string(f, mi->mesh.description);
+        fprintf(f, ", \"vertices\": %zu, \"bones\": %zu, \"influences\": %zu, \"bind_bytes\": %zu, "
+                   "\"bind_bytes_with_normals\": %zu, \"bind_ms\": %.3f, \"bind_ms_with_normals\": %.3f}%s\n",
+                mi->mesh.n_vertices, mi->mesh.n_bones, mi->influences, mi->bind_bytes[0], mi->bind_bytes[1],
+                mi->bind_ms[0], mi->bind_ms[1], i + 1 < n_meshes ? "," : "");
+    }
+    fprintf(f, "  ],\n  \"results\": [\n");
+    for (int i = 0; i < g_n_results; i++) {
+        const result *r = &g_results[i];
+        const result *st = find(r->mesh, r->normals, r->threads, 0, KIND_STREAM);
+        const result *lbs = find(r->mesh, r->normals, r->threads, r->scalar, SKL_METHOD_LBS);
+        fprintf(f, "    {\"mesh\": \"%s\", \"outputs\": \"%s\", \"kind\": \"%s\", \"threads\": %u, \"simd\": \"%s\", "
+                   "\"median_ms\": %.4f, \"min_ms\": %.4f, \"mverts_per_s\": %.2f, \"bytes_read\": %zu, "
+                   "\"bytes_written\": %zu, \"fraction_of_stream\": %.4f",
+                meshes[r->mesh].mesh.name, outputs_name(r->normals), kind_name(r->kind), r->threads,
+                r->kind == KIND_STREAM ? "memcpy" : simd_name(r->simd), r->median_ms, r->min_ms,
+                (double)meshes[r->mesh].mesh.n_vertices / (1e3 * r->median_ms), r->bytes_read, r->bytes_written,
+                st->median_ms / r->median_ms);
+        if (r->kind == SKL_METHOD_DQS)
+            fprintf(f, ", \"dqs_over_lbs\": %.4f", r->median_ms / lbs->median_ms);
+        fprintf(f, "}%s\n", i + 1 < g_n_results ? "," : "");
+    }
+    fprintf(f, "  ],\n  \"checks\": [\n");
+    for (int i = 0; i < g_n_checks; i++) {
+        const check_row *c = &g_checks[i];
+        fprintf(f, "    {\"mesh\": \"%s\", \"method\": \"%s\", \"outputs\": \"%s\", \"vertices_checked\": %zu, "
+                   "\"max_position_error\": %.3g, \"max_normal_error\": %.3g, \"tolerance\": %.3g, "
+                   "\"threads_bitwise_identical\": %s, \"scalar_vs_simd_max_diff\": %.3g, \"pass\": %s}%s\n",
+                meshes[c->mesh].mesh.name, kind_name(c->method), outputs_name(c->normals), c->ref.checked,
+                c->ref.max_pos_error, c->ref.max_normal_error, c->tolerance, c->threads_identical ? "true" : "false",
+                c->scalar_vs_simd, c->pass ? "true" : "false", i + 1 < g_n_checks ? "," : "");
+    }
+    fprintf(f, "  ],\n  \"targets\": [\n");
+    for (int i = 0; i < n_targets; i++) {
+        const target_row *t = &targets[i];
+        fprintf(f, "    {\"target\": \"%s\", \"mesh\": \"%s\", \"outputs\": \"%s\", \"threads\": %u, "
+                   "\"value\": %.4f, \"limit\": %.2f, \"pass\": %s}%s\n",
+                t->name, meshes[t->mesh].mesh.name, outputs_name(t->normals), t->threads, t->value, t->limit,
+                t->pass ? "true" : "false", i + 1 < n_targets ? "," : "");
+    }
+    fprintf(f, "  ]\n}\n");
+    fclose(f);
+}
+
+static void write_md(const char *path, const options *o, const mesh_info *meshes, int n_meshes, const char *cpu,
+                     const char *date, const target_row *targets, int n_targets)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        exit(1);
+    }
+    fprintf(f, "# Skinlab kernel benchmark\n\n%s, %ld logical CPUs; %s; %s, `%s`.\n", cpu,
+            sysconf(_SC_NPROCESSORS_ONLN), date, BENCH_COMPILER, BENCH_CFLAGS);
+    fprintf(f, "Poses: rigid (random rotation up to 90 degrees and translation per bone, fixed seed), so DQS takes its "
+               "no-scale path. Median of %d rounds after %d warm-up rounds; stream, LBS and DQS timed round-robin. "
+               "\"of stream\" = streaming-reference time / kernel time (1.0 = as fast as plain memcpy of the same "
+               "bytes on the same threads).\n",
+            o->runs, WARMUP);
+    for (int mi = 0; mi < n_meshes; mi++) {
+        const mesh_info *m = &meshes[mi];
+        fprintf(f, "\n## %s: %s\n\n%zu vertices, %zu bones, %.2f influences a vertex kept; bind %.1f MB (%.1f MB with "
+                   "normals), bind time %.1f ms (%.1f ms with normals).\n\n",
+                m->mesh.name, m->mesh.description, m->mesh.n_vertices, m->mesh.n_bones,
+                (double)m->influences / (double)m->mesh.n_vertices, (double)m->bind_bytes[0] / 1e6,
+                (double)m->bind_bytes[1] / 1e6, m->bind_ms[0], m->bind_ms[1]);
+        fprintf(f, "| outputs | threads | kernels | LBS ms | LBS Mvert/s | LBS of stream | DQS ms | DQS Mvert/s | "
+                   "DQS of stream | DQS/LBS | stream ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for (int nr = 0; nr < 2; nr++)
+            for (int sc = 0; sc < 2; sc++)
+                for (int ti = 0; ti < o->n_threads; ti++) {
+                    unsigned th = o->threads[ti];
+                    const result *l = find(mi, nr, th, sc, SKL_METHOD_LBS), *d = find(mi, nr, th, sc, SKL_METHOD_DQS),
+                                 *s = find(mi, nr, th, sc, KIND_STREAM);
+                    double mv = (double)m->mesh.n_vertices / 1e3;
+                    fprintf(f, "| %s | %u | %s | %.2f | %.0f | %.2f | %.2f | %.0f | %.2f | %.2f | %.2f |\n",
+                            outputs_name(nr), th, simd_name(l->simd), l->median_ms, mv / l->median_ms,
+                            s->median_ms / l->median_ms, d->median_ms, mv / d->median_ms, s->median_ms / d->median_ms,
+                            d->median_ms / l->median_ms, s->median_ms);
+                }
+    }
+    fprintf(f, "\n## Targets (default kernels)\n\n| target | mesh | outputs | threads | measured | result |\n"
+               "|---|---|---|---|---|---|\n");
+    for (int i = 0; i < n_targets; i++)
+        fprintf(f, "| %s | %s | %s | %u | %.2f | %s |\n", targets[i].name, meshes[targets[i].mesh].mesh.name,
+                outputs_name(targets[i].normals), targets[i].threads, targets[i].value,
+                targets[i].pass ? "PASS" : "FAIL");
+    fprintf(f, "\n## Checks (4096 sampled vertices against a double-precision reference; DQS skips vertices whose "
+               "quaternions straddle hemispheres)\n\n| mesh | method | outputs | checked | max position error | "
+               "tolerance | max normal error | 1 vs all threads bitwise | scalar vs SIMD max diff | result |\n"
+               "|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int i = 0; i < g_n_checks; i++) {
+        const check_row *c = &g_checks[i];
+        fprintf(f, "| %s | %s | %s | %zu | %.2g | %.2g | %.2g | %s | %.2g | %s |\n", meshes[c->mesh].mesh.name,
+                kind_name(c->method), outputs_name(c->normals), c->ref.checked, c->ref.max_pos_error, c->tolerance,
+                c->ref.max_normal_error, c->threads_identical ? "yes" : "NO", c->scalar_vs_simd,
+                c->pass ? "PASS" : "FAIL");
+    }
+    fclose(f);
+}
+
+int main(int argc, char **argv)
+{
+    options o = parse_args(argc, argv);
+    if (skl_abi_version() != SKL_ABI_VERSION) {
+        fprintf(stderr, "bench: library ABI %u, header %u\n", skl_abi_version(), SKL_ABI_VERSION);
+        return 1;
+    }
+    char cpu[256], date[32], path[1024];
+    cpu_model(cpu, sizeof cpu);
+    time_t now = time(NULL);
+    strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
+
+    skl_context *ctx[MAX_THREADS][2];
+    for (int i = 0; i < o.n_threads; i++)
+        for (int sc = 0; sc < 2; sc++) {
+            int32_t rc = skl_context_create(o.threads[i], sc ? SKL_CONTEXT_FORCE_SCALAR : 0u, &ctx[i][sc]);
+            if (rc != SKL_OK)
+                die_skl("skl_context_create", rc);
+            if (skl_context_threads(ctx[i][sc]) != o.threads[i]) {
+                fprintf(stderr, "bench: asked for %u threads, the context has %u\n", o.threads[i],
+                        skl_context_threads(ctx[i][sc]));
+                return 1;
+            }
+        }
+    unsigned lib_simd = skl_context_simd(ctx[0][0]);
+    printf("kernel benchmark: %s, threads", cpu);
+    for (int i = 0; i < o.n_threads; i++)
+        printf(" %u", o.threads[i]);
+    printf(", default kernels %s, %d runs\n", simd_name(lib_simd), o.runs);
+
+    static mesh_info meshes[2];
+    int n_meshes = 0;
+    double t0 = bench_now();
+    if (bench_mesh_tree(o.n_vertices, 64, SEED, &meshes[n_meshes].mesh) == 0)
+        n_meshes++;
+    printf("  built %s (%zu vertices) in %.2f s\n", meshes[0].mesh.name, meshes[0].mesh.n_vertices, bench_now() - t0);
+    if (bench_mesh_tiled(o.skin, o.n_vertices, &meshes[n_meshes].mesh) == 0)
+        n_meshes++;
+    else
+        return 1;
+
+    for (int mi = 0; mi < n_meshes; mi++) {
+        mesh_info *m = &meshes[mi];
+        skl_bind *binds[2];
+        bind_mesh(m, 0, &binds[0]);
+        bind_mesh(m, 1, &binds[1]);
+        printf("  %s: %zu vertices, %zu bones, bind %.1f ms (%.1f ms with normals)\n", m->mesh.name,
+               m->mesh.n_vertices, m->mesh.n_bones, m->bind_ms[0], m->bind_ms[1]);
+        float *poses = bench_poses(m->mesh.n_bones, N_POSES, m->mesh.extent, SEED + (uint64_t)mi);
+        for (int nr = 0; nr < 2; nr++) {
+            run_checks(mi, m, binds[nr], nr, ctx, o.n_threads, poses);
+            for (int ti = 0; ti < o.n_threads; ti++) {
+                run_group(mi, m, binds[nr], nr, ctx[ti], o.threads[ti], poses, o.runs);
+                const result *l = find(mi, nr, o.threads[ti], 0, SKL_METHOD_LBS),
+                             *d = find(mi, nr, o.threads[ti], 0, SKL_METHOD_DQS),
+                             *s = find(mi, nr, o.threads[ti], 0, KIND_STREAM);
+                printf("    %-17s %u thr: LBS %7.2f ms  DQS %7.2f ms  stream %6.2f ms  LBS %.2f of stream  "
+                       "DQS/LBS %.2f\n",
+                       outputs_name(nr), o.threads[ti], l->median_ms, d->median_ms, s->median_ms,
+                       s->median_ms / l->median_ms, d->median_ms / l->median_ms);
+            }
+        }
+        free(poses);
+        skl_bind_destroy(binds[0]);
+        skl_bind_destroy(binds[1]);
+    }
+    target_row targets[64];
+    int n_targets = collect_targets(&o, n_meshes, targets);
+
+    snprintf(path, sizeof path, "%s/kernel.json", o.out_dir);
+    write_json(path, &o, meshes, n_meshes, cpu, date, lib_simd, targets, n_targets);
+    printf("wrote %s\n", path);
+    snprintf(path, sizeof path, "%s/kernel.md", o.out_dir);
+    write_md(path, &o, meshes, n_meshes, cpu, date, targets, n_targets);
+    printf("wrote %s\n", path);
+
+    int failed_checks = 0;
+    for (int i = 0; i < g_n_checks; i++)
+        failed_checks += !g_checks[i].pass;
+    for (int i = 0; i < o.n_threads; i++)
+        skl_context_destroy(ctx[i][0]), skl_context_destroy(ctx[i][1]);
+    for (int mi = 0; mi < n_meshes; mi++)
+        bench_mesh_free(&meshes[mi].mesh);
+    if (failed_checks) {
+        fprintf(stderr, "bench: %d correctness checks failed (see the tables): the timings are of wrong kernels\n",
+                failed_checks);
+        return 1;
+    }
+    return 0;
+}
