@@ -1,0 +1,269 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Bake Skinlab's deformation to a PC2 point cache and play it back with Blender's own Mesh Cache modifier.
+
+A render farm then needs no add-on: the .blend and the .pc2 render the same frames on any Blender.
+
+PC2: a 32-byte little-endian header `<12siiffi` (b"POINTCACHE2\\0", version 1, points, start frame, sample rate,
+samples), then samples x points x float32[3], object-local. Mesh Cache in FRAME mode reads sample
+`frame - frame_start` (times frame_scale); it ignores the header's start frame, so we set frame_start ourselves.
+"""
+import os
+import struct
+import sys
+from array import array
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from . import api, apply
+from .native import SkinlabError
+
+PC2_MAGIC = b"POINTCACHE2\0"
+PC2_VERSION = 1
+PC2_HEADER = struct.Struct("<12siiffi")
+MODIFIER = "Skinlab Bake"  # the Mesh Cache modifier's name; a re-bake reuses it
+
+
+def write_pc2_header(f, n_points, start_frame, n_samples, sample_rate=1.0):
+    f.write(PC2_HEADER.pack(PC2_MAGIC, PC2_VERSION, n_points, float(start_frame), float(sample_rate), n_samples))
+
+
+def read_pc2_header(path):
+    """The header of a PC2 file as a dict (points, start, rate, samples); raises SkinlabError if it is not one."""
+    with open(path, "rb") as f:
+        raw = f.read(PC2_HEADER.size)
+    if len(raw) < PC2_HEADER.size:
+        raise SkinlabError("%s: %d bytes, too short for a PC2 header" % (path, len(raw)))
+    magic, version, points, start, rate, samples = PC2_HEADER.unpack(raw)
+    if magic != PC2_MAGIC:
+        raise SkinlabError("%s: not a PC2 file (magic %r)" % (path, magic))
+    return {"version": version, "points": points, "start": start, "rate": rate, "samples": samples}
+
+
+def find_bake_modifier(obj):
+    mod = obj.modifiers.get(MODIFIER)
+    return mod if mod is not None and mod.type == 'MESH_CACHE' else None
+
+
+def _armature_modifiers(obj):
+    return [m for m in obj.modifiers if m.type == 'ARMATURE']
+
+
+def _move_modifier(obj, mod, index):
+    mods = obj.modifiers
+    current = list(mods).index(mod)
+    if current == index:
+        return
+    if hasattr(mods, "move"):  # 4.0+
+        mods.move(current, index)
+    else:
+        with bpy.context.temp_override(object=obj, active_object=obj):
+            bpy.ops.object.modifier_move_to_index(modifier=mod.name, index=index)
+
+
+def _check_range(scene, frame_start, frame_end):
+    frame_start = scene.frame_start if frame_start is None else int(frame_start)
+    frame_end = scene.frame_end if frame_end is None else int(frame_end)
+    if frame_end < frame_start:
+        raise SkinlabError("the frame range %d-%d is empty (the end is before the start)" % (frame_start, frame_end))
+    return frame_start, frame_end
+
+
+def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene=None):
+    """Deform obj with Skinlab on every frame of [frame_start, frame_end] (the scene's range by default), write the
+    positions to filepath as PC2, and switch obj to a Mesh Cache modifier that plays the file back, with the Skinlab
+    and Armature modifiers turned off. method: 'LBS', 'DQS' or None (the object's setting).
+
+    Returns the absolute path written. Raises SkinlabError on bad input; the scene's frame is restored and a file
+    that was there before is replaced only once the whole range has baked.
+    """
+    if obj is None or obj.type != 'MESH':
+        raise SkinlabError("bake needs a mesh object, got %s" % (obj.type if obj is not None else "nothing"))
+    if not filepath:
+        raise SkinlabError("bake needs a file path")
+    scene = scene or bpy.context.scene
+    frame_start, frame_end = _check_range(scene, frame_start, frame_end)
+    path = os.path.abspath(bpy.path.abspath(filepath))
+    folder = os.path.dirname(path)
+    if not os.path.isdir(folder):
+        raise SkinlabError("the folder %s does not exist" % folder)
+
+    n_points = len(obj.data.vertices)
+    n_samples = frame_end - frame_start + 1
+    tmp = path + ".part"
+    wm = bpy.context.window_manager
+    frame0, subframe0 = scene.frame_current, scene.frame_subframe
+    wm.progress_begin(0, n_samples)
+    try:
+        with open(tmp, "wb") as f:
+            write_pc2_header(f, n_points, frame_start, n_samples)
+            for i, frame in enumerate(range(frame_start, frame_end + 1)):
+                scene.frame_set(frame)
+                depsgraph = bpy.context.evaluated_depsgraph_get()
+                positions = api.deform(obj, depsgraph=depsgraph, method=method)
+                if len(positions) != 3 * n_points:
+                    raise SkinlabError("frame %d: %d floats for %d vertices" % (frame, len(positions), n_points))
+                if sys.byteorder != "little" or not isinstance(positions, array) or positions.typecode != 'f':
+                    positions = array('f', positions)
+                    if sys.byteorder != "little":  # PC2 is little-endian
+                        positions.byteswap()
+                positions.tofile(f)
+                wm.progress_update(i + 1)
+        os.replace(tmp, path)
+    except OSError as e:
+        raise SkinlabError("cannot write %s: %s" % (path, e.strerror or e)) from None
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        scene.frame_set(frame0, subframe=subframe0)
+        wm.progress_end()
+
+    use_cache(obj, filepath, frame_start)
+    return path
+
+
+def use_cache(obj, filepath, frame_start):
+    """Play filepath back on obj with a Mesh Cache modifier in Skinlab's place; turn Skinlab and Armature off."""
+    live = [m for m in (apply.find_modifier(obj),) if m is not None] + _armature_modifiers(obj)
+    mod = find_bake_modifier(obj)
+    if mod is None:
+        mod = obj.modifiers.new(MODIFIER, 'MESH_CACHE')
+    mod.cache_format = 'PC2'
+    mod.filepath = filepath
+    mod.time_mode = 'FRAME'
+    mod.play_mode = 'SCENE'
+    mod.deform_mode = 'OVERWRITE'
+    mod.interpolation = 'LINEAR'
+    mod.frame_scale = 1.0
+    mod.frame_start = frame_start
+    mod.factor = 1.0
+    mod.show_viewport = True
+    mod.show_render = True
+    # Right after the last skinning modifier, so what came after it (a Subdivision Surface) still comes after.
+    mods = list(obj.modifiers)
+    target = max([mods.index(m) for m in live], default=-1) + 1
+    if mods.index(mod) < target:
+        target -= 1
+    _move_modifier(obj, mod, target)
+    for m in live:
+        m.show_viewport = False
+        m.show_render = False
+    return mod
+
+
+def unbake(obj):
+    """Back to live skinning: remove the bake's Mesh Cache modifier and turn the Skinlab modifier on again.
+    The Armature modifier stays off when Skinlab is there (Skinlab stands in for it). The file is kept."""
+    mod = find_bake_modifier(obj)
+    if mod is not None:
+        obj.modifiers.remove(mod)
+    live = apply.find_modifier(obj)
+    if live is not None:
+        live.show_viewport = True
+        live.show_render = True
+    else:
+        for m in _armature_modifiers(obj):
+            m.show_viewport = True
+            m.show_render = True
+
+
+_METHOD_ITEMS = (
+    ("OBJECT", "Object's Setting", "The method set in the object's Skinlab panel"),
+    ("LBS", "Linear Blend", "Linear Blend Skinning"),
+    ("DQS", "Dual Quaternion", "Dual Quaternion Skinning"),
+)
+
+
+class SKINLAB_OT_bake_pc2(bpy.types.Operator, ExportHelper):
+    """Bake Skinlab's deformation of the active object to a PC2 file and play it back with a Mesh Cache
+    modifier, so a render farm needs no add-on"""
+    bl_idname = "skinlab.bake_pc2"
+    bl_label = "Bake to PC2"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    filename_ext = ".pc2"
+    filter_glob: StringProperty(default="*.pc2", options={'HIDDEN'})
+    use_scene_range: BoolProperty(name="Scene Range", default=True,
+                                  description="Bake the scene's frame range; off: the range below")
+    frame_start: IntProperty(name="Start", default=1, description="First frame to bake")
+    frame_end: IntProperty(name="End", default=250, description="Last frame to bake")
+    method: EnumProperty(name="Method", items=_METHOD_ITEMS, description="Skinning method for the bake")
+    relative_path: BoolProperty(name="Relative Path", default=True,
+                                description="Store the file's path relative to the .blend (needs a saved file)")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.type != 'MESH':
+            cls.poll_message_set("The active object must be a mesh")
+            return False
+        return True
+
+    def invoke(self, context, event):
+        if not self.filepath:
+            stem = bpy.path.clean_name(context.active_object.name)
+            folder = os.path.dirname(bpy.data.filepath) if bpy.data.filepath else ""
+            self.filepath = os.path.join(folder, stem + self.filename_ext)
+        self.frame_start = context.scene.frame_start
+        self.frame_end = context.scene.frame_end
+        return ExportHelper.invoke(self, context, event)
+
+    def execute(self, context):
+        obj = context.active_object
+        if self.use_scene_range:
+            start, end = context.scene.frame_start, context.scene.frame_end
+        else:
+            start, end = self.frame_start, self.frame_end
+        path = self.filepath
+        if self.relative_path and bpy.data.filepath:
+            try:
+                path = bpy.path.relpath(path)
+            except ValueError:  # another drive (Windows): keep it absolute
+                pass
+        try:
+            written = bake_pc2(obj, path, start, end, None if self.method == 'OBJECT' else self.method,
+                               scene=context.scene)
+        except (SkinlabError, RuntimeError) as e:
+            self.report({'ERROR'}, "Bake failed: %s" % e)
+            return {'CANCELLED'}
+        size = os.path.getsize(written)
+        self.report({'INFO'}, "Baked %s, frames %d-%d, to %s (%.1f MB); Mesh Cache modifier \"%s\" plays it"
+                    % (obj.name, start, end, written, size / 1e6, MODIFIER))
+        return {'FINISHED'}
+
+
+class SKINLAB_OT_unbake(bpy.types.Operator):
+    """Remove the baked Mesh Cache modifier and go back to live Skinlab deformation (the file is kept)"""
+    bl_idname = "skinlab.unbake"
+    bl_label = "Back to Live Skinning"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        return obj is not None and obj.type == 'MESH' and find_bake_modifier(obj) is not None
+
+    def execute(self, context):
+        unbake(context.active_object)
+        self.report({'INFO'}, "%s deforms live again" % context.active_object.name)
+        return {'FINISHED'}
+
+
+def _menu_export(self, context):
+    self.layout.operator(SKINLAB_OT_bake_pc2.bl_idname, text="Skinlab Bake (.pc2)")
+
+
+_classes = (SKINLAB_OT_bake_pc2, SKINLAB_OT_unbake)
+
+
+def register():
+    for c in _classes:
+        bpy.utils.register_class(c)
+    bpy.types.TOPBAR_MT_file_export.append(_menu_export)
+
+
+def unregister():
+    bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
+    for c in reversed(_classes):
+        bpy.utils.unregister_class(c)

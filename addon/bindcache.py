@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The per-object bind cache, and when to rebuild it.
+
+Entries are keyed by the object's full name, which survives undo, save and reload (an Object pointer does not);
+they hold no Blender data, only flat arrays and the library's bind. Every use re-validates the sizes against the
+mesh as it is now, so a bind of the wrong size never reaches C.
+
+Rebuild rules: a changed topology signature (vertex, edge, face or loop count, vertex group names, deform bones,
+armature) re-reads everything; a "check" (after weight painting, leaving Edit Mode, undo, reload) re-reads the
+weights and rest positions and rebuilds only if they differ; a changed bone rest matrix in mesh space (the objects
+moved relative to each other) rebuilds the C bind from the arrays already read.
+"""
+from . import gather, native
+from .native import SkinlabError
+
+
+class Entry:
+    def __init__(self, key):
+        self.key = key
+        self.signature = None
+        self.bone_names = []
+        self.rest = self.offsets = self.bones = self.weights = None
+        self.bone_rest = None
+        self.bind = None
+        self.out = None
+        self.needs_check = False
+        self.last_mode = None
+        self.last_matrices = None
+        self.last_method = None
+        # Status, shown by the panel and read by benchmarks through obj.skinlab.
+        self.status = "Not bound yet"
+        self.error = False
+        self.n_vertices = 0
+        self.n_bones = 0
+        self.n_influences = 0
+        self.last_ms = 0.0
+        self.deform_count = 0
+        self.bind_count = 0
+
+    def set_status(self, text, error=False):
+        self.status = text
+        self.error = error
+
+    def free(self):
+        if self.bind is not None:
+            self.bind.close()
+        self.bind = None
+
+
+_entries = {}
+
+
+def key_of(obj):
+    return getattr(obj, "name_full", obj.name)
+
+
+def peek(obj):
+    """The object's entry, or None; never creates one."""
+    return _entries.get(key_of(obj.original if hasattr(obj, "original") else obj))
+
+
+def entry(obj):
+    """The object's entry, created empty when missing."""
+    k = key_of(obj)
+    e = _entries.get(k)
+    if e is None:
+        e = _entries[k] = Entry(k)
+    return e
+
+
+def drop(obj):
+    e = _entries.pop(key_of(obj), None)
+    if e is not None:
+        e.free()
+
+
+def mark_all_check():
+    """After undo, redo or loading a file: re-read weights before the next deform (cheap when nothing changed)."""
+    for e in _entries.values():
+        e.needs_check = True
+        e.last_matrices = None
+
+
+def clear():
+    for e in _entries.values():
+        e.free()
+    _entries.clear()
+
+
+def keys():
+    return list(_entries)
+
+
+def signature(obj, arm):
+    mesh = obj.data
+    return (len(mesh.vertices), len(mesh.edges), len(mesh.polygons), len(mesh.loops),
+            tuple(vg.name for vg in obj.vertex_groups),
+            tuple(gather.deform_bone_names(arm)), key_of(arm))
+
+
+def check_mesh(obj):
+    """Inputs Skinlab refuses, with the reason; raises SkinlabError."""
+    mesh = obj.data
+    if len(mesh.vertices) == 0:
+        raise SkinlabError("mesh '%s' has no vertices" % mesh.name)
+    if mesh.shape_keys is not None and len(mesh.shape_keys.key_blocks) > 0:
+        raise SkinlabError("mesh '%s' has shape keys: Skinlab deforms the base mesh only, so it would drop them; "
+                           "apply or remove the shape keys, or use Blender's Armature modifier" % mesh.name)
+    if len(obj.vertex_groups) == 0:
+        raise SkinlabError("object '%s' has no vertex groups: nothing to skin it with" % obj.name)
+
+
+def _read(e, obj, arm):
+    """Read rest positions and influences; True if they differ from what the entry holds."""
+    mesh = obj.data
+    bone_names = gather.deform_bone_names(arm)
+    if not bone_names:
+        raise SkinlabError("armature '%s' has no deform bones" % arm.name)
+    gmap = gather.group_bone_map(obj, bone_names)
+    if all(b < 0 for b in gmap):
+        raise SkinlabError("no vertex group of '%s' names a deform bone of '%s'" % (obj.name, arm.name))
+    rest = gather.rest_positions(mesh)
+    offsets, bones, weights = gather.influences(mesh, gmap)
+    changed = (bone_names != e.bone_names or rest != e.rest or offsets != e.offsets or bones != e.bones
+               or weights != e.weights)
+    e.bone_names, e.rest, e.offsets, e.bones, e.weights = bone_names, rest, offsets, bones, weights
+    return changed
+
+
+def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
+    """A valid bind for obj (original object) skinned by arm (original armature); returns the entry.
+
+    mesh_eval_obj / arm_eval: the evaluated objects whose transforms place the bones (defaults: the originals)."""
+    check_mesh(obj)
+    e = entry(obj)
+    sig = signature(obj, arm)
+    rebuild = False
+    if sig != e.signature or e.rest is None:
+        _read(e, obj, arm)
+        e.signature = sig
+        rebuild = True
+    elif e.needs_check:
+        rebuild = _read(e, obj, arm)
+    e.needs_check = False
+    bone_rest = gather.bone_rest_matrices(mesh_eval_obj or obj, arm_eval or arm, e.bone_names)
+    if rebuild or e.bind is None or bone_rest != e.bone_rest:
+        e.free()
+        e.last_matrices = None
+        e.bind = native.Bind(e.rest, e.offsets, e.bones, e.weights, len(e.bone_names), bone_rest)
+        e.bone_rest = bone_rest
+        e.bind_count += 1
+        e.n_vertices = e.bind.vertex_count
+        e.n_bones = e.bind.bone_count
+        e.n_influences = e.bind.influence_count
+    if e.bind.vertex_count != len(obj.data.vertices) or e.bind.bone_count != len(e.bone_names):
+        # Cannot happen unless the mesh changed under us between the signature and now; never hand C a bad size.
+        e.free()
+        raise SkinlabError("the bind of '%s' no longer matches its mesh: rebind" % obj.name)
+    return e

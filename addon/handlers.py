@@ -1,0 +1,199 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Re-deform when the pose, the frame or the objects change.
+
+- depsgraph_update_post: viewport posing, moving objects, the method changing, weight painting.
+- frame_change_post: scrubbing, playback and `blender -b -a` renders (there the depsgraph is the render one, so the
+  pose is read from the evaluated armature).
+- undo_post / redo_post: the attribute in the undo step may predate the pose: re-check weights and re-deform.
+- load_post: a new file: forget every bind; they are rebuilt lazily on the next update.
+
+Our own attribute write triggers one more depsgraph update; it finds the same bone matrices as last time and stops
+there, so there is no loop. A re-entry guard covers the rest.
+"""
+import time
+from array import array
+
+import bpy
+from bpy.app.handlers import persistent
+
+from . import api, apply, bindcache, native
+from .native import SkinlabError
+
+_busy = False
+
+
+def _is_render(depsgraph):
+    return getattr(depsgraph, "mode", 'VIEWPORT') == 'RENDER'
+
+
+def refresh(obj, depsgraph, force=False, written=None):
+    """Deform obj (an original mesh object with a Skinlab modifier) for depsgraph's pose and write the attribute.
+
+    Never raises for bad input: the reason goes to the object's status. Returns True if it wrote."""
+    mod = apply.find_modifier(obj)
+    if mod is None:
+        return False
+    e = bindcache.entry(obj)
+    mode = obj.mode
+    if mode == 'EDIT':
+        e.needs_check = True
+        e.last_matrices = None
+        e.set_status("Paused in Edit Mode")
+        return False
+    if e.last_mode in ('EDIT', 'WEIGHT_PAINT') and mode != e.last_mode:
+        e.needs_check = True
+    e.last_mode = mode
+    if not (mod.show_render if _is_render(depsgraph) else mod.show_viewport):
+        e.last_matrices = None  # re-deform when it is shown again
+        return False
+    mesh = obj.data
+    if written is not None and mesh.as_pointer() in written:
+        return False  # a linked duplicate that agrees was just written
+    t0 = time.perf_counter()
+    try:
+        bad = apply.geometry_changers_before(obj, mod)
+        if bad:
+            raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below "
+                               "Skinlab" % ", ".join(bad))
+        method = obj.skinlab.method
+        arm = api.armature_of(obj)
+        api.check_shared_mesh(obj, arm, method)
+        entry, matrices = api.pose(obj, depsgraph, arm)
+        if not force and matrices == entry.last_matrices and method == entry.last_method:
+            return False
+        n = 3 * entry.bind.vertex_count
+        if entry.out is None or len(entry.out) != n:
+            entry.out = array('f', bytes(4 * n))
+        entry.bind.deform(native.context(), method, matrices, entry.out)
+        apply.write_positions(mesh, entry.out)
+    except SkinlabError as ex:
+        e.set_status(str(ex), error=True)
+        e.last_matrices = None
+        return False
+    entry.last_matrices, entry.last_method = matrices, method
+    entry.last_ms = (time.perf_counter() - t0) * 1000.0
+    entry.deform_count += 1
+    entry.set_status("Skinning %d vertices with %d bones (%s)" % (entry.n_vertices, entry.n_bones, method))
+    if written is not None:
+        written.add(mesh.as_pointer())
+    return True
+
+
+def skinned_objects(scene):
+    """The scene's mesh objects that have a Skinlab modifier."""
+    return [o for o in scene.objects if o.type == 'MESH' and apply.find_modifier(o) is not None]
+
+
+def refresh_scene(scene, depsgraph, force=False):
+    written = set()
+    for obj in skinned_objects(scene):
+        refresh(obj, depsgraph, force, written)
+
+
+def _updated_keys(depsgraph):
+    """Keys of the original IDs this update touched, and the subset whose geometry changed."""
+    ids, geometry = set(), set()
+    for u in depsgraph.updates:
+        idb = u.id
+        orig = getattr(idb, "original", idb)
+        if orig is None:
+            continue
+        k = (type(orig).__name__, getattr(orig, "name_full", orig.name))
+        ids.add(k)
+        if u.is_updated_geometry:
+            geometry.add(k)
+    return ids, geometry
+
+
+def _key(idb):
+    return (type(idb).__name__, getattr(idb, "name_full", idb.name))
+
+
+@persistent
+def on_depsgraph_update(scene, depsgraph=None):
+    global _busy
+    if _busy:
+        return
+    _busy = True
+    try:
+        if depsgraph is None:
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+        ids, geometry = _updated_keys(depsgraph)
+        if not ids:
+            return
+        written = set()
+        for obj in skinned_objects(scene):
+            arm = obj.skinlab.armature
+            touched = _key(obj) in ids or _key(obj.data) in ids
+            if arm is not None:
+                touched = touched or _key(arm) in ids or (arm.data is not None and _key(arm.data) in ids)
+            if not touched:
+                continue
+            if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
+                bindcache.entry(obj).needs_check = True  # a brush stroke: re-read the weights
+            refresh(obj, depsgraph, written=written)
+    finally:
+        _busy = False
+
+
+@persistent
+def on_frame_change(scene, depsgraph=None):
+    global _busy
+    if _busy:
+        return
+    _busy = True
+    try:
+        if depsgraph is None:
+            depsgraph = bpy.context.evaluated_depsgraph_get()
+        refresh_scene(scene, depsgraph)
+    finally:
+        _busy = False
+
+
+@persistent
+def on_undo(scene, *args):
+    global _busy
+    bindcache.mark_all_check()
+    if _busy:
+        return
+    _busy = True
+    try:
+        refresh_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
+    except Exception as ex:  # never let a handler traceback escape into Blender's undo
+        print("Skinlab: after undo:", ex)
+    finally:
+        _busy = False
+
+
+@persistent
+def on_load(*args):
+    bindcache.clear()
+
+
+_HANDLERS = (
+    ("depsgraph_update_post", on_depsgraph_update),
+    ("frame_change_post", on_frame_change),
+    ("undo_post", on_undo),
+    ("redo_post", on_undo),
+    ("load_post", on_load),
+)
+
+
+def _remove_ours(handler_list, fn):
+    # Also drop copies left by an earlier load of this module (a reload makes new function objects).
+    for h in list(handler_list):
+        if h is fn or (getattr(h, "__name__", "") == fn.__name__ and getattr(h, "__module__", "") == fn.__module__):
+            handler_list.remove(h)
+
+
+def register():
+    for name, fn in _HANDLERS:
+        lst = getattr(bpy.app.handlers, name)
+        _remove_ours(lst, fn)
+        lst.append(fn)
+
+
+def unregister():
+    for name, fn in _HANDLERS:
+        _remove_ours(getattr(bpy.app.handlers, name), fn)
+    bindcache.clear()

@@ -1,0 +1,262 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""ctypes binding to libskinlab (csrc/include/skinlab.h). No bpy: a plain python3 can load and test this module.
+
+Buffers are array('f') / array('I') and go to C without copies (their buffer_info() address). Every size is checked
+here before the call, so C never gets a buffer shorter than its count says. Errors raise SkinlabError carrying the
+library's own message.
+"""
+import ctypes
+import os
+import sys
+from array import array
+
+ABI_VERSION = 1  # SKL_ABI_VERSION this binding was written against
+METHODS = {"LBS": 0, "DQS": 1}
+CONTEXT_FORCE_SCALAR = 1
+SIMD_NAMES = {0: "scalar", 1: "AVX2"}
+MAX_BONES = 65535
+MAX_INFLUENCES = 64
+
+if sys.platform == "win32":
+    LIBRARY_NAME = "skinlab.dll"
+elif sys.platform == "darwin":
+    LIBRARY_NAME = "libskinlab.dylib"
+else:
+    LIBRARY_NAME = "libskinlab.so"
+
+LIBRARY_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), LIBRARY_NAME)
+
+
+class SkinlabError(Exception):
+    """A Skinlab failure: bad input, a library error (code set), or a missing or stale library."""
+
+    def __init__(self, message, code=None):
+        super().__init__(message)
+        self.code = code
+
+
+class LibraryError(SkinlabError):
+    """The library is missing, cannot be loaded, or has the wrong ABI version. The message names the file."""
+
+
+class _BindOptions(ctypes.Structure):
+    _fields_ = [
+        ("max_influences", ctypes.c_uint32),
+        ("reserved0", ctypes.c_uint32),
+        ("bone_rest", ctypes.POINTER(ctypes.c_float)),
+    ]
+
+
+_c_float_p = ctypes.POINTER(ctypes.c_float)
+_c_uint32_p = ctypes.POINTER(ctypes.c_uint32)
+
+# name: (restype, argtypes), one entry a function of skinlab.h.
+_SIGNATURES = {
+    "skl_abi_version": (ctypes.c_uint32, []),
+    "skl_result_string": (ctypes.c_char_p, [ctypes.c_int32]),
+    "skl_context_create": (ctypes.c_int32, [ctypes.c_uint32, ctypes.c_uint32, ctypes.POINTER(ctypes.c_void_p)]),
+    "skl_context_destroy": (None, [ctypes.c_void_p]),
+    "skl_context_threads": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_context_simd": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_bind_create": (ctypes.c_int32, [
+        ctypes.c_size_t, _c_float_p, _c_float_p, _c_uint32_p, _c_uint32_p, _c_float_p, ctypes.c_size_t,
+        ctypes.POINTER(_BindOptions), ctypes.POINTER(ctypes.c_void_p)]),
+    "skl_bind_destroy": (None, [ctypes.c_void_p]),
+    "skl_bind_vertex_count": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_bind_bone_count": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_bind_influence_count": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_bind_has_normals": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_bind_memory_bytes": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_deform": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
+        ctypes.c_size_t]),
+}
+
+_lib = None
+
+
+def load(path=None):
+    """Load the library (next to this file unless path is given), check its ABI and return the ctypes handle.
+
+    The default library is loaded once and kept. Raises LibraryError naming the file on any failure."""
+    global _lib
+    if path is None and _lib is not None:
+        return _lib
+    where = os.path.abspath(path or LIBRARY_PATH)
+    if not os.path.isfile(where):
+        raise LibraryError("Skinlab library not found: %s (build it with ./build.sh)" % where)
+    try:
+        lib = ctypes.CDLL(where)
+    except OSError as ex:
+        raise LibraryError("Skinlab library %s cannot be loaded: %s" % (where, ex)) from None
+    try:
+        for name, (restype, argtypes) in _SIGNATURES.items():
+            fn = getattr(lib, name)
+            fn.restype = restype
+            fn.argtypes = argtypes
+    except AttributeError as ex:
+        raise LibraryError("Skinlab library %s is stale (missing %s): rebuild it" % (where, ex)) from None
+    found = lib.skl_abi_version()
+    if found != ABI_VERSION:
+        raise LibraryError("Skinlab library %s has ABI version %d, this add-on needs %d: rebuild it"
+                           % (where, found, ABI_VERSION))
+    if path is None:
+        _lib = lib
+    return lib
+
+
+def abi_version():
+    return load().skl_abi_version()
+
+
+def result_string(code):
+    """The library's message for a result code."""
+    return load().skl_result_string(code).decode("utf-8", "replace")
+
+
+def _check(code, what):
+    if code != 0:
+        raise SkinlabError("%s: %s" % (what, result_string(code)), code)
+
+
+def _ptr(buf, typecode, ctype_p):
+    """Address of an array's storage as a ctypes pointer (no copy). The caller keeps buf alive for the call."""
+    if not isinstance(buf, array) or buf.typecode != typecode:
+        raise SkinlabError("expected array('%s'), got %s" % (typecode, type(buf).__name__ if not isinstance(buf, array)
+                                                             else "array('%s')" % buf.typecode))
+    if buf.itemsize != 4:
+        raise SkinlabError("array('%s') items are %d bytes here, the library needs 4" % (typecode, buf.itemsize))
+    address, count = buf.buffer_info()
+    if count == 0:
+        return None
+    return ctypes.cast(address, ctype_p)
+
+
+def _need(buf, count, name):
+    if len(buf) < count:
+        raise SkinlabError("%s holds %d values, %d needed" % (name, len(buf), count))
+
+
+def uint_array(values=()):
+    """array('I') of 32-bit items ('I' is 32 bits on every platform Blender runs on; checked)."""
+    a = array("I", values)
+    if a.itemsize != 4:
+        a = array("L", values)
+    return a
+
+
+class Context:
+    """A worker pool. One call at a time; Skinlab keeps one a process."""
+
+    def __init__(self, n_threads=0, flags=0):
+        self._lib = load()
+        handle = ctypes.c_void_p()
+        _check(self._lib.skl_context_create(n_threads, flags, ctypes.byref(handle)), "skl_context_create")
+        self._handle = handle
+
+    @property
+    def threads(self):
+        return self._lib.skl_context_threads(self._handle)
+
+    @property
+    def simd(self):
+        return SIMD_NAMES.get(self._lib.skl_context_simd(self._handle), "unknown")
+
+    def close(self):
+        if self._handle:
+            self._lib.skl_context_destroy(self._handle)
+            self._handle = ctypes.c_void_p()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+class Bind:
+    """An immutable bind: rest positions and CSR influences, validated and normalised by the library.
+
+    rest: array('f') of 3*n_vertices; offsets: array('I') of n_vertices+1; bones: array('I') and weights:
+    array('f') of offsets[n_vertices]; bone_rest: optional array('f') of 12*n_bones (bone space to mesh space)."""
+
+    def __init__(self, rest, offsets, bones, weights, n_bones, bone_rest=None, max_influences=0):
+        self._lib = load()
+        self._handle = ctypes.c_void_p()
+        p_rest = _ptr(rest, "f", _c_float_p)
+        p_offsets = _ptr(offsets, "I", _c_uint32_p)
+        p_bones = _ptr(bones, "I", _c_uint32_p)
+        p_weights = _ptr(weights, "f", _c_float_p)
+        if len(rest) % 3:
+            raise SkinlabError("rest positions hold %d floats, not a multiple of 3" % len(rest))
+        n_vertices = len(rest) // 3
+        if n_vertices < 1:
+            raise SkinlabError("a bind needs at least one vertex")
+        if not 1 <= n_bones <= MAX_BONES:
+            raise SkinlabError("a bind needs 1 to %d bones, got %d" % (MAX_BONES, n_bones))
+        _need(offsets, n_vertices + 1, "offsets")
+        n_influences = offsets[n_vertices]
+        if offsets[0] != 0:
+            raise SkinlabError("offsets[0] is %d, must be 0" % offsets[0])
+        _need(bones, n_influences, "bone indices")
+        _need(weights, n_influences, "weights")
+        # The library reads offsets[n_vertices] entries; an empty influence list still needs a valid pointer.
+        dummy_u, dummy_f = uint_array([0]), array("f", [0.0])
+        if p_bones is None:
+            p_bones = _ptr(dummy_u, "I", _c_uint32_p)
+        if p_weights is None:
+            p_weights = _ptr(dummy_f, "f", _c_float_p)
+        options = _BindOptions(max_influences, 0, None)
+        if bone_rest is not None:
+            _need(bone_rest, 12 * n_bones, "bone rest matrices")
+            options.bone_rest = _ptr(bone_rest, "f", _c_float_p)
+        handle = ctypes.c_void_p()
+        _check(self._lib.skl_bind_create(n_vertices, p_rest, None, p_offsets, p_bones, p_weights, n_bones,
+                                         ctypes.byref(options), ctypes.byref(handle)), "skl_bind_create")
+        self._handle = handle
+        self.vertex_count = self._lib.skl_bind_vertex_count(handle)
+        self.bone_count = self._lib.skl_bind_bone_count(handle)
+        self.influence_count = self._lib.skl_bind_influence_count(handle)
+        self.memory_bytes = self._lib.skl_bind_memory_bytes(handle)
+
+    def deform(self, ctx, method, matrices, out=None):
+        """Deform by one pose: matrices is array('f') of 12*bone_count (3x4 row-major, rest mesh space to posed
+        mesh space). Writes and returns out, array('f') of 3*vertex_count (made if None)."""
+        if not self._handle:
+            raise SkinlabError("the bind was freed")
+        if isinstance(method, str):
+            if method not in METHODS:
+                raise SkinlabError("unknown method %r (expected 'LBS' or 'DQS')" % method)
+            method = METHODS[method]
+        p_mat = _ptr(matrices, "f", _c_float_p)
+        if len(matrices) != 12 * self.bone_count:
+            raise SkinlabError("%d matrix floats for %d bones (12 a bone needed)" % (len(matrices), self.bone_count))
+        if out is None:
+            out = array("f", bytes(12 * self.vertex_count))
+        p_out = _ptr(out, "f", _c_float_p)
+        _need(out, 3 * self.vertex_count, "output positions")
+        _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
+                                    self.vertex_count), "skl_deform")
+        return out
+
+    def close(self):
+        if self._handle:
+            self._lib.skl_bind_destroy(self._handle)
+            self._handle = ctypes.c_void_p()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+_context = None
+
+
+def context():
+    """The process-wide worker pool, made on first use."""
+    global _context
+    if _context is None:
+        _context = Context()
+    return _context

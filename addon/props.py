@@ -1,0 +1,58 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Settings on the object (obj.skinlab).
+
+Only what the user or the API sets is stored. Status figures are read-only properties computed from the Python-side
+bind cache: writing a stored property from a handler would tag the object and evaluate it again.
+"""
+import bpy
+
+from . import bindcache
+
+METHOD_ITEMS = (
+    ("LBS", "Linear Blend", "Linear Blend Skinning: blend the bone matrices"),
+    ("DQS", "Dual Quaternion", "Dual Quaternion Skinning: blend rigid motions; keeps volume at bent joints"),
+)
+
+
+def _poll_armature(self, obj):
+    return obj.type == 'ARMATURE'
+
+
+def _entry_value(attr, default):
+    def get(self):
+        entry = bindcache.peek(self.id_data)
+        return default if entry is None else getattr(entry, attr)
+    return get
+
+
+class SkinlabObjectSettings(bpy.types.PropertyGroup):
+    method: bpy.props.EnumProperty(name="Method", items=METHOD_ITEMS, default='DQS',
+                                   description="How the bones' motions are blended at a vertex")
+    armature: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object, poll=_poll_armature,
+                                        description="The armature whose pose deforms this mesh")
+    # The Armature modifier Skinlab stands in for, and its visibility before Skinlab turned it off.
+    armature_modifier: bpy.props.StringProperty(name="Armature Modifier", options={'HIDDEN'})
+    saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
+    saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
+
+    # Read-only status, from the bind cache of this session.
+    status: bpy.props.StringProperty(name="Status", get=_entry_value("status", "Not bound yet"))
+    status_error: bpy.props.BoolProperty(name="Error", get=_entry_value("error", False))
+    vertices: bpy.props.IntProperty(name="Vertices", get=_entry_value("n_vertices", 0))
+    bones: bpy.props.IntProperty(name="Bones", get=_entry_value("n_bones", 0))
+    influences: bpy.props.IntProperty(name="Influences", get=_entry_value("n_influences", 0))
+    last_deform_ms: bpy.props.FloatProperty(name="Last Deform", unit='NONE', precision=3,
+                                            get=_entry_value("last_ms", 0.0),
+                                            description="Pose read + skinning + attribute write, in milliseconds")
+    deform_count: bpy.props.IntProperty(name="Deforms", get=_entry_value("deform_count", 0),
+                                        description="Deformations written since the bind was made")
+
+
+def register():
+    bpy.utils.register_class(SkinlabObjectSettings)
+    bpy.types.Object.skinlab = bpy.props.PointerProperty(type=SkinlabObjectSettings)
+
+
+def unregister():
+    del bpy.types.Object.skinlab
+    bpy.utils.unregister_class(SkinlabObjectSettings)

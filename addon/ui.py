@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The Skinlab panel in Properties > Object, laid out as Blender's own (property split, no decorators)."""
+import bpy
+
+from . import apply
+
+
+class OBJECT_PT_skinlab(bpy.types.Panel):
+    bl_label = "Skinlab"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "object"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        return context.object is not None and context.object.type == 'MESH'
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        obj = context.object
+        s = obj.skinlab
+        active = apply.find_modifier(obj) is not None
+
+        col = layout.column()
+        col.prop(s, "method")
+        col.prop(s, "armature")
+
+        row = layout.row(align=True)
+        if active:
+            row.operator("skinlab.rebind", icon='FILE_REFRESH')
+            row.operator("skinlab.remove", icon='X')
+        else:
+            row.operator("skinlab.add", icon='ADD')
+
+        if active:
+            col = layout.column(align=True)
+            col.label(text=s.status, icon='ERROR' if s.status_error else 'INFO')
+            col = layout.column(align=True)
+            col.enabled = False
+            col.prop(s, "vertices")
+            col.prop(s, "bones")
+            col.prop(s, "last_deform_ms", text="Last Deform (ms)")
+            col.prop(s, "deform_count")
+
+
+def register():
+    bpy.utils.register_class(OBJECT_PT_skinlab)
+
+
+def unregister():
+    bpy.utils.unregister_class(OBJECT_PT_skinlab)

@@ -1,0 +1,273 @@
+#!/usr/bin/env python3
+"""Plain-python3 tests of the ctypes binding (build/skinlab/native.py, made by ./build.sh), no bpy.
+
+Runs the cases below, then every tests/python/test_*.py. The last line is "N passed, N failed"; exit 1 on failure.
+    python3 tests/python/run.py [BUILT_ADDON_DIR]
+"""
+import importlib.util
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+from array import array
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+ADDON = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.join(REPO, "build", "skinlab")
+HEADER = os.path.join(REPO, "csrc", "include", "skinlab.h")
+
+
+def load_native(folder, name):
+    """Import folder/native.py as its own module (a fresh one each call: its library cache is per module)."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(folder, "native.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+native = load_native(ADDON, "skinlab_native")
+
+
+def identity():
+    return [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+
+
+def translation(x, y, z):
+    return [1.0, 0.0, 0.0, x, 0.0, 1.0, 0.0, y, 0.0, 0.0, 1.0, z]
+
+
+def rotation_z(angle, pivot=(0.0, 0.0, 0.0)):
+    """Rotation about the z axis through pivot, 3x4 row-major."""
+    c, s = math.cos(angle), math.sin(angle)
+    px, py, pz = pivot
+    # p' = R (p - pivot) + pivot
+    return [c, -s, 0.0, px - (c * px - s * py), s, c, 0.0, py - (s * px + c * py), 0.0, 0.0, 1.0, 0.0]
+
+
+def small_bind(n_bones=2):
+    """Five vertices: bone 0 only; bone 1 only; half and half; no weight (stays put); bone 1 at 0.25 (normalised to 1)."""
+    rest = array('f', [1.0, 0.0, 0.0,  2.0, 0.0, 0.0,  3.0, 0.0, 0.0,  4.0, 0.0, 0.0,  5.0, 1.0, 0.0])
+    offsets = native.uint_array([0, 1, 2, 4, 4, 5])
+    bones = native.uint_array([0, 1, 0, 1, 1])
+    weights = array('f', [1.0, 1.0, 0.5, 0.5, 0.25])
+    return native.Bind(rest, offsets, bones, weights, n_bones), rest
+
+
+class BindingTest(unittest.TestCase):
+    def assertClose(self, got, want, tol=1e-5):
+        self.assertEqual(len(got), len(want))
+        for i, (g, w) in enumerate(zip(got, want)):
+            self.assertLessEqual(abs(g - w), tol, "value %d: got %r, want %r (all: %r)" % (i, g, w, list(got)))
+
+    def test_abi_version_matches(self):
+        self.assertEqual(native.abi_version(), native.ABI_VERSION)
+        self.assertTrue(os.path.samefile(os.path.dirname(native.LIBRARY_PATH), ADDON))
+
+    def test_every_function_declared(self):
+        lib = native.load()
+        for name, (restype, argtypes) in native._SIGNATURES.items():
+            fn = getattr(lib, name)
+            self.assertEqual(fn.restype, restype, name)
+            self.assertEqual(list(fn.argtypes), list(argtypes), name)
+        # ...and every function of the header is in the table.
+        with open(HEADER) as f:
+            text = f.read()
+        import re
+        declared = set(re.findall(r"SKL_API\s+[^;(]*?\b(skl_\w+)\s*\(", text))
+        self.assertEqual(declared, set(native._SIGNATURES))
+
+    def test_context(self):
+        ctx = native.Context(2)
+        self.assertEqual(ctx.threads, 2)
+        self.assertIn(ctx.simd, ("scalar", "AVX2"))
+        ctx.close()
+        ctx.close()  # twice is fine
+
+    def test_bind_facts(self):
+        bind, _ = small_bind()
+        self.assertEqual(bind.vertex_count, 5)
+        self.assertEqual(bind.bone_count, 2)
+        self.assertEqual(bind.influence_count, 5)  # vertex 3 keeps none
+        self.assertGreater(bind.memory_bytes, 0)
+
+    def test_lbs_known_answer(self):
+        bind, _ = small_bind()
+        ctx = native.Context(1)
+        mats = array('f', identity() + translation(1.0, 0.0, 0.0))
+        out = bind.deform(ctx, 'LBS', mats)
+        self.assertIsInstance(out, array)
+        self.assertEqual(out.typecode, 'f')
+        self.assertClose(out, [1, 0, 0,  3, 0, 0,  3.5, 0, 0,  4, 0, 0,  6, 1, 0])
+
+    def test_dqs_rotation_known_answer(self):
+        bind, _ = small_bind()
+        ctx = native.Context(1)
+        # Bone 1 turns 90 degrees about z through the origin: (2,0,0) -> (0,2,0); (5,1,0) -> (-1,5,0).
+        mats = array('f', identity() + rotation_z(math.pi / 2))
+        out = bind.deform(ctx, native.METHODS['DQS'], mats)
+        self.assertClose(out[0:3], [1, 0, 0])
+        self.assertClose(out[3:6], [0, 2, 0])
+        self.assertClose(out[9:12], [4, 0, 0])
+        self.assertClose(out[12:15], [-1, 5, 0])
+        # Half and half: DQS blends to a 45 degree turn, keeping the distance from the axis (3), LBS shrinks it.
+        x, y = out[6], out[7]
+        self.assertAlmostEqual(math.hypot(x, y), 3.0, places=4)
+        self.assertAlmostEqual(math.atan2(y, x), math.pi / 4, places=4)
+        lbs = bind.deform(ctx, 'LBS', mats)
+        self.assertAlmostEqual(math.hypot(lbs[6], lbs[7]), 3.0 * math.sqrt(0.5), places=4)
+
+    def test_deform_into_given_buffer_without_copy(self):
+        bind, _ = small_bind()
+        ctx = native.Context(1)
+        out = array('f', [7.0] * 15)
+        address = out.buffer_info()[0]
+        got = bind.deform(ctx, 'LBS', array('f', identity() * 2), out)
+        self.assertIs(got, out)
+        self.assertEqual(out.buffer_info()[0], address)
+        self.assertClose(out, [1, 0, 0, 2, 0, 0, 3, 0, 0, 4, 0, 0, 5, 1, 0])
+
+    def test_bone_index_error_carries_library_message(self):
+        rest = array('f', [0.0, 0.0, 0.0])
+        with self.assertRaises(native.SkinlabError) as cm:
+            native.Bind(rest, native.uint_array([0, 1]), native.uint_array([5]), array('f', [1.0]), 2)
+        self.assertEqual(cm.exception.code, 3)
+        self.assertIn(native.result_string(3), str(cm.exception))
+        self.assertTrue(native.result_string(3))
+
+    def test_negative_weight_error(self):
+        rest = array('f', [0.0, 0.0, 0.0])
+        with self.assertRaises(native.SkinlabError) as cm:
+            native.Bind(rest, native.uint_array([0, 1]), native.uint_array([0]), array('f', [-1.0]), 1)
+        self.assertEqual(cm.exception.code, 6)
+        self.assertIn(native.result_string(6), str(cm.exception))
+
+    def test_nan_pose_error_writes_nothing(self):
+        bind, _ = small_bind()
+        ctx = native.Context(1)
+        mats = array('f', identity() + translation(float('nan'), 0.0, 0.0))
+        out = array('f', [7.0] * 15)
+        with self.assertRaises(native.SkinlabError) as cm:
+            bind.deform(ctx, 'DQS', mats, out)
+        self.assertEqual(cm.exception.code, 5)
+        self.assertIn(native.result_string(5), str(cm.exception))
+        self.assertEqual(list(out), [7.0] * 15)
+
+    def test_unknown_method(self):
+        bind, _ = small_bind()
+        with self.assertRaises(native.SkinlabError):
+            bind.deform(native.Context(1), 'XYZ', array('f', identity() * 2))
+        with self.assertRaises(native.SkinlabError) as cm:
+            bind.deform(native.Context(1), 7, array('f', identity() * 2))
+        self.assertEqual(cm.exception.code, 8)
+
+    def test_sizes_checked_before_c(self):
+        bind, rest = small_bind()
+        ctx = native.Context(1)
+        with self.assertRaises(native.SkinlabError):  # one bone's matrices for a two-bone bind
+            bind.deform(ctx, 'LBS', array('f', identity()))
+        with self.assertRaises(native.SkinlabError):  # output too short
+            bind.deform(ctx, 'LBS', array('f', identity() * 2), array('f', [0.0] * 14))
+        with self.assertRaises(native.SkinlabError):  # not array('f')
+            bind.deform(ctx, 'LBS', identity() * 2)
+        with self.assertRaises(native.SkinlabError):  # array('d')
+            bind.deform(ctx, 'LBS', array('d', identity() * 2))
+        with self.assertRaises(native.SkinlabError):  # offsets shorter than n_vertices + 1
+            native.Bind(rest, native.uint_array([0, 1, 2]), native.uint_array([0, 0]), array('f', [1, 1]), 1)
+        with self.assertRaises(native.SkinlabError):  # weights shorter than offsets[-1]
+            native.Bind(rest, native.uint_array([0, 1, 2, 3, 4, 5]), native.uint_array([0] * 5), array('f', [1]), 1)
+        with self.assertRaises(native.SkinlabError):  # rest not a multiple of 3
+            native.Bind(array('f', [0.0] * 4), native.uint_array([0, 0]), native.uint_array(), array('f'), 1)
+        with self.assertRaises(native.SkinlabError):  # bone_rest too short
+            native.Bind(rest, native.uint_array([0] * 6), native.uint_array(), array('f'), 2, array('f', identity()))
+
+    def test_bone_rest_option_accepted(self):
+        rest = array('f', [1.0, 0.0, 0.0])
+        bind = native.Bind(rest, native.uint_array([0, 1]), native.uint_array([0]), array('f', [1.0]), 1,
+                           array('f', translation(0.0, 0.0, 0.0)))
+        out = bind.deform(native.Context(1), 'DQS', array('f', translation(0.0, 2.0, 0.0)))
+        self.assertClose(out, [1, 2, 0])
+
+    def test_vertex_without_weights_stays_put(self):
+        rest = array('f', [1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+        bind = native.Bind(rest, native.uint_array([0, 0, 1]), native.uint_array([0]), array('f', [0.0]), 1)
+        for method in ('LBS', 'DQS'):
+            out = bind.deform(native.Context(1), method, array('f', translation(9.0, 9.0, 9.0)))
+            self.assertClose(out, [1, 2, 3, 4, 5, 6])
+
+
+class LibraryLoadTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="skinlab-native-")
+        shutil.copy(os.path.join(ADDON, "native.py"), self.tmp)
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def _fresh(self):
+        return load_native(self.tmp, "skinlab_native_%d" % id(self))
+
+    def test_missing_library_names_the_file(self):
+        mod = self._fresh()  # importing never loads the library
+        with self.assertRaises(mod.LibraryError) as cm:
+            mod.abi_version()
+        self.assertIn(os.path.join(self.tmp, mod.LIBRARY_NAME), str(cm.exception))
+        self.assertIn("not found", str(cm.exception))
+        self.assertTrue(issubclass(mod.LibraryError, mod.SkinlabError))
+
+    def _build(self, source):
+        cc = shutil.which("cc") or shutil.which("gcc")
+        if cc is None:
+            self.skipTest("no C compiler to build a stale library with")
+        src = os.path.join(self.tmp, "stale.c")
+        with open(src, "w") as f:
+            f.write(source)
+        subprocess.check_call([cc, "-shared", "-fPIC", "-o", os.path.join(self.tmp, "libskinlab.so"), src])
+
+    def test_wrong_abi_names_the_file(self):
+        # Every symbol the binding declares, but an ABI version from the future.
+        mod = self._fresh()
+        body = "\n".join("int %s(void) { return 0; }" % n for n in mod._SIGNATURES if n != "skl_abi_version")
+        self._build("unsigned skl_abi_version(void) { return %d; }\n%s\n" % (mod.ABI_VERSION + 1, body))
+        with self.assertRaises(mod.LibraryError) as cm:
+            mod.load()
+        msg = str(cm.exception)
+        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), msg)
+        self.assertIn("ABI version %d" % (mod.ABI_VERSION + 1), msg)
+
+    def test_missing_symbol_names_the_file(self):
+        mod = self._fresh()
+        self._build("unsigned skl_abi_version(void) { return %d; }\n" % mod.ABI_VERSION)
+        with self.assertRaises(mod.LibraryError) as cm:
+            mod.load()
+        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), str(cm.exception))
+        self.assertIn("stale", str(cm.exception))
+
+    def test_not_a_library_names_the_file(self):
+        mod = self._fresh()
+        with open(os.path.join(self.tmp, "libskinlab.so"), "w") as f:
+            f.write("not an ELF file\n")
+        with self.assertRaises(mod.LibraryError) as cm:
+            mod.load()
+        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), str(cm.exception))
+
+
+def main():
+    loader = unittest.defaultTestLoader
+    suite = unittest.TestSuite()
+    suite.addTests(loader.loadTestsFromModule(sys.modules[__name__]))
+    sys.path.insert(0, HERE)
+    for name in sorted(os.listdir(HERE)):
+        if name.startswith("test_") and name.endswith(".py"):
+            suite.addTests(loader.loadTestsFromName(name[:-3]))
+    result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+    failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
+    passed = result.testsRun - failed - len(result.skipped)
+    print("%d passed, %d failed" % (passed, failed))
+    return 0 if failed == 0 and result.testsRun > 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
