@@ -13,6 +13,7 @@ the call that finds every orbit frame present writes DIR/contact_sheet.png and D
 --pose is 'bone=rx,ry,rz;...' in degrees (bone-local XYZ Euler) or, for the arm, rest|bend120|twist180|bend90twist90.
 """
 import argparse
+import math
 import os
 import sys
 import time
@@ -39,7 +40,9 @@ def parse_args(argv):
     p.add_argument('--resolution', default='320x240', help='WxH of one column')
     p.add_argument('--samples', type=int, default=16, help='EEVEE/Cycles samples')
     p.add_argument('--closeup', help='frame this bone\'s joint (its head) instead of the whole character; auto = elbow')
-    p.add_argument('--azimuth', type=float, default=-90.0, help='start azimuth in degrees (-90: camera at -Y)')
+    p.add_argument('--bend', type=float, help='bend the --closeup joint (or the elbow) by this many degrees')
+    p.add_argument('--twist', type=float, help='twist the --closeup joint (or the elbow) by this many degrees')
+    p.add_argument('--azimuth', type=float, help='start azimuth in degrees (default -90: camera at -Y; a bent close-up: side on)')
     p.add_argument('--elevation', type=float, default=12.0)
     p.add_argument('--backend', default='auto', choices=('auto', 'skinlab', 'armature'))
     p.add_argument('--fps', type=int, default=12)
@@ -86,12 +89,25 @@ def pose_character(a, rig):
             a.frame = int(act.frame_range[0])
     if a.frame is not None:
         scene.frame_set(a.frame)
-    pose = load.parse_pose(a.pose if a.pose else ('twist180' if a.input == 'arm' else ''))
+    joint_move = a.bend is not None or a.twist is not None
+    pose = load.parse_pose(a.pose if a.pose else ('twist180' if a.input == 'arm' and not joint_move else ''))
+    if (pose or joint_move) and not a.action and a.frame is None:
+        load.rest_pose(rig)  # a pose alone: everything else at rest
+    if joint_move:
+        bone = a.closeup if a.closeup and a.closeup != 'auto' else load.find_elbow(rig)
+        if bone is None:
+            raise load.InputError('no elbow found for --bend/--twist: name the bone with --closeup BONE')
+        if rig.animation_data:
+            rig.animation_data.action = None
+        hinge = load.bend_twist(rig, bone, a.bend or 0.0, a.twist or 0.0)
+        if a.azimuth is None and a.bend:
+            a.azimuth = math.degrees(math.atan2(hinge.y, hinge.x)) if abs(hinge.z) < 0.95 else -90.0
+        pose = dict(pose, **{bone: 'bend %g twist %g' % (a.bend or 0.0, a.twist or 0.0)})
     if pose:
         # Freeze the evaluated frame into the bones, then pose on top: the action must not overwrite it at render.
         if rig.animation_data:
             rig.animation_data.action = None
-        load.apply_pose(rig, pose)
+        load.apply_pose(rig, {k: v for k, v in pose.items() if isinstance(v, tuple)})
     return pose
 
 
@@ -143,6 +159,8 @@ def main(argv):
     meshes, rig = load.load(a.input if a.input == 'arm' else os.path.abspath(a.input))
     scene = bpy.context.scene
     pose = pose_character(a, rig)
+    if a.azimuth is None:
+        a.azimuth = -90.0
     keys = [k for k in a.keys if k != 'heat']
     cols = methods.columns_for(keys, a.backend)
     for c in cols:
@@ -174,6 +192,14 @@ def main(argv):
         center = rig.matrix_world @ pb.head
         parent_len = pb.parent.length if pb.parent else pb.length
         radius = 0.6 * max(pb.length, parent_len) * max(rig.matrix_world.to_scale())
+        # Centre on what lies near the joint (the bent limb), not on the joint itself.
+        near = []
+        for c in cols:
+            for ob in c.objects:
+                near.extend(p for p in methods.to_world(ob, methods.local_positions(ob, c, dg))
+                            if (p[0] - center.x) ** 2 + (p[1] - center.y) ** 2 + (p[2] - center.z) ** 2 < radius * radius)
+        if near:
+            center = stage.bounds(near)[0]
     else:
         pts = []
         for c in cols:
@@ -200,7 +226,7 @@ def main(argv):
         for c in cols:
             for other in cols:
                 other.collection.hide_render = other is not c
-            label.data.body = c.label
+            cam.set_label(c.label)
             if a.engine == 'workbench':
                 scene.display.shading.color_type = 'VERTEX' if c.key == 'heat' else 'OBJECT'
             path = os.path.join(tiles_dir, '%s_%04d.png' % (c.key, i))

@@ -195,10 +195,17 @@ class Camera:
         self.scene.collection.objects.link(ob)
         ob.parent = self.ob
         d = self.ob.data.clip_start * 20.0
+        r = self.scene.render
         h = math.tan(self.half_h) * d
-        cu.size = 0.2 * h
+        self._label_h, self._label_w = h, h * r.resolution_x / r.resolution_y
         ob.location = (0.0, 0.93 * h, -d)
         ob.color = (1.0, 1.0, 1.0, 1.0)
         ob.data.materials.append(_material('Skinlab label', (1.0, 1.0, 1.0, 1.0), emission=True))
         self.label = ob
+        self.set_label(text)
         return ob
+
+    def set_label(self, text):
+        # Font size: a fifth of the half height, smaller when the text would not fit the width.
+        self.label.data.body = text
+        self.label.data.size = min(0.2 * self._label_h, 3.0 * self._label_w / max(1, len(text)))
