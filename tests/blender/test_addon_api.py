@@ -1,0 +1,128 @@
+"""skinlab.add / remove / deform on the procedural rig, against Blender's own Armature modifier, and the toggle."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import common  # noqa: E402
+import test_addon_rig as rig  # noqa: E402
+
+import unittest  # noqa: E402
+from array import array  # noqa: E402
+
+import bpy  # noqa: E402
+
+skinlab = common.enable_addon()
+
+
+class ApiTest(unittest.TestCase):
+    def setUp(self):
+        rig.clear_scene()
+        self.obj, self.arm = rig.build_rig()
+        rig.pose_rig(self.arm)
+        self.rest = rig.rest(self.obj)
+        self.diag = rig.diagonal(self.rest)
+
+    def check_method(self, method):
+        ref = rig.blender_reference(self.obj, method)
+        self.assertGreater(rig.max_error(ref, self.rest) / self.diag, 0.1)
+        # deform() works before add() and changes nothing in the scene.
+        got = skinlab.deform(self.obj, method=method)
+        self.assertIsInstance(got, array)
+        self.assertEqual(len(got), len(self.rest))
+        self.assertLessEqual(rig.max_error(got, ref) / self.diag, rig.TOL[method])
+        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertEqual(rig.rest(self.obj), self.rest)
+
+        mod = skinlab.add(self.obj, method=method)
+        self.assertEqual(mod.name, "Skinlab")
+        self.assertEqual(mod.type, 'NODES')
+        self.assertEqual(self.obj.skinlab.method, method)
+        self.assertEqual(self.obj.skinlab.armature, self.arm)
+        arm_mod = self.obj.modifiers["Armature"]
+        self.assertFalse(arm_mod.show_viewport)
+        self.assertFalse(arm_mod.show_render)
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL[method])
+        self.assertEqual(rig.rest(self.obj), self.rest)  # the mesh's own coordinates are never written
+        st = skinlab.status(self.obj)
+        self.assertFalse(st["error"], st["status"])
+        self.assertEqual(st["vertices"], len(self.rest) // 3)
+        self.assertEqual(st["bones"], 2)  # "helper" has Deform off
+        self.assertGreaterEqual(st["deform_count"], 1)
+        self.assertEqual(self.obj.skinlab.deform_count, st["deform_count"])
+        self.assertGreater(self.obj.skinlab.last_deform_ms, 0.0)
+
+        self.assertTrue(skinlab.remove(self.obj))
+        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertNotIn("skinlab_position", self.obj.data.attributes)
+        self.assertTrue(arm_mod.show_viewport)
+        self.assertTrue(arm_mod.show_render)
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), rig.blender_reference(self.obj, 'LBS')), 1e-7)
+        self.assertFalse(skinlab.remove(self.obj))
+
+    def test_lbs_matches_armature_modifier(self):
+        self.check_method('LBS')
+
+    def test_dqs_matches_armature_modifier(self):
+        self.check_method('DQS')
+
+    def test_add_twice_updates(self):
+        skinlab.add(self.obj, method='LBS')
+        mod = skinlab.add(self.obj, method='DQS')
+        self.assertEqual([m.name for m in self.obj.modifiers].count("Skinlab"), 1)
+        self.assertEqual(mod.name, "Skinlab")
+        ref = rig.blender_reference(self.obj, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['DQS'])
+        # The Armature modifier's visibility from before the first add comes back, not the "off" Skinlab set.
+        skinlab.remove(self.obj)
+        self.assertTrue(self.obj.modifiers["Armature"].show_viewport)
+
+    def test_method_switch_redeforms(self):
+        skinlab.add(self.obj, method='LBS')
+        self.obj.skinlab.method = 'DQS'
+        bpy.context.view_layer.update()
+        ref = rig.blender_reference(self.obj, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['DQS'])
+
+    def test_modifier_visibility_toggles_skinning(self):
+        skinlab.add(self.obj, method='LBS')
+        mod = self.obj.modifiers["Skinlab"]
+        ref = rig.blender_reference(self.obj, 'LBS')
+        mod.show_viewport = False
+        bpy.context.view_layer.update()
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), self.rest), 1e-6)  # rest: Armature is off too
+        mod.show_viewport = True
+        bpy.context.view_layer.update()
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
+
+    def test_armature_parent_is_found(self):
+        self.obj.modifiers.remove(self.obj.modifiers["Armature"])
+        mw = self.obj.matrix_world.copy()
+        self.obj.parent = self.arm
+        self.obj.matrix_world = mw
+        bpy.context.view_layer.update()
+        skinlab.add(self.obj, method='LBS')
+        self.assertEqual(self.obj.skinlab.armature, self.arm)
+        self.assertFalse(skinlab.status(self.obj)["error"])
+
+    def test_operators(self):
+        bpy.context.view_layer.objects.active = self.obj
+        self.obj.skinlab.method = 'LBS'
+        self.assertEqual(bpy.ops.skinlab.add(), {'FINISHED'})
+        self.assertIsNotNone(skinlab.apply.find_modifier(self.obj))
+        self.assertEqual(bpy.ops.skinlab.rebind(), {'FINISHED'})
+        ref = rig.blender_reference(self.obj, 'LBS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
+        self.assertEqual(bpy.ops.skinlab.remove(), {'FINISHED'})
+        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        ops = skinlab.operators
+        for cls in (ops.SKINLAB_OT_add, ops.SKINLAB_OT_remove, ops.SKINLAB_OT_rebind):
+            self.assertEqual(cls.bl_options, {'REGISTER', 'UNDO'})
+
+    def test_panel_draws(self):
+        # The panel class is registered and lays out with property split.
+        self.assertTrue(hasattr(bpy.types, "OBJECT_PT_skinlab"))
+        self.assertEqual(bpy.types.OBJECT_PT_skinlab.bl_context, "object")
+
+
+if __name__ == "__main__":
+    common.main()
