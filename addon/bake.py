@@ -129,6 +129,8 @@ def use_cache(obj, filepath, frame_start):
     mod = find_bake_modifier(obj)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, 'MESH_CACHE')
+        # Off until it is in place: at the end of the stack (after a Subdivision) it would fail its vertex count.
+        mod.show_viewport = mod.show_render = False
     mod.cache_format = 'PC2'
     mod.filepath = filepath
     mod.time_mode = 'FRAME'
@@ -138,8 +140,6 @@ def use_cache(obj, filepath, frame_start):
     mod.frame_scale = 1.0
     mod.frame_start = frame_start
     mod.factor = 1.0
-    mod.show_viewport = True
-    mod.show_render = True
     # Right after the last skinning modifier, so what came after it (a Subdivision Surface) still comes after.
     mods = list(obj.modifiers)
     target = max([mods.index(m) for m in live], default=-1) + 1
@@ -149,6 +149,8 @@ def use_cache(obj, filepath, frame_start):
     for m in live:
         m.show_viewport = False
         m.show_render = False
+    mod.show_viewport = True
+    mod.show_render = True
     return mod
 
 
