@@ -24,6 +24,7 @@ _MODULE_NAMES = (
     "operators",
     "ui",
     "handlers",
+    "io_pinocchio", "bake",
 )
 
 _modules = []
@@ -62,3 +63,4 @@ def unregister():
 
 # The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
 from .api import SkinlabError, add, remove, deform, status  # noqa: E402,F401
+from . import bake, io_pinocchio  # noqa: E402,F401  (skinlab.bake.bake_pc2, skinlab.io_pinocchio.load)
