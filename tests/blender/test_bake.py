@@ -28,20 +28,14 @@ FRAMES = (1, 12)
 CHECK_FRAMES = (7, 12)  # rendered live and on the "farm"
 RINGS, SIDES = 16, 12
 
-# Runs in the farm process: no add-on, only what the .blend holds. Prints a line the test reads back.
+# Runs in the farm process before its command-line render (-o ... -f ...): it only reports what is loaded.
 FARM_SCRIPT = r'''
-import sys, addon_utils, bpy
-args = sys.argv[sys.argv.index("--") + 1:]
+import sys, bpy
 obj = bpy.data.objects["Tube"]
 mc = [m for m in obj.modifiers if m.type == 'MESH_CACHE']
 enabled = [m.module for m in bpy.context.preferences.addons]
 print("FARM skinlab_loaded=%s enabled=%s mesh_cache=%d" % (
-    "skinlab" in sys.modules or any("skinlab" in k for k in sys.modules), enabled, len(mc)))
-scene = bpy.context.scene
-for frame, path in zip(args[0::2], args[1::2]):
-    scene.frame_set(int(frame))
-    scene.render.filepath = path
-    bpy.ops.render.render(write_still=True)
+    any("skinlab" in k for k in sys.modules), enabled, len(mc)))
 '''
 
 
@@ -160,20 +154,19 @@ class BakeAndRenderWithoutAddon(unittest.TestCase):
         bpy.ops.wm.save_as_mainfile(filepath=cls.blend)
         cls.frame_after = scene.frame_current
 
-        args = []
+        # A farm renders from the command line: blender -b FILE -o PATTERN -f FRAMES, nothing else installed.
         cls.farm_png = {}
         for f in CHECK_FRAMES:
-            cls.farm_png[f] = os.path.join(OUT, "farm_%d.png" % f)
+            cls.farm_png[f] = os.path.join(OUT, "farm_%04d.png" % f)
             if os.path.exists(cls.farm_png[f]):
                 os.remove(cls.farm_png[f])
-            args += [str(f), cls.farm_png[f]]
-        script = os.path.join(OUT, "farm_render.py")
+        script = os.path.join(OUT, "farm_report.py")
         with open(script, "w") as fh:
             fh.write(FARM_SCRIPT)
         env = {k: v for k, v in os.environ.items() if not k.startswith("BLENDER_USER")}
         cls.farm = subprocess.run(
             [bpy.app.binary_path, "--background", "--factory-startup", "--python-exit-code", "1", cls.blend,
-             "--python", script, "--"] + args,
+             "--python", script, "-o", os.path.join(OUT, "farm_####"), "-f", ",".join(map(str, CHECK_FRAMES))],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True, timeout=300, env=env)
 
     def test_pc2_header_and_size(self):
