@@ -32,8 +32,9 @@ _skinlab = None
 def load_skinlab(required=False):
     """The enabled skinlab module from build/skinlab, or None (with the reason printed) when it cannot load."""
     global _skinlab
-    if _skinlab is not None:
+    if _skinlab is not None and 'skinlab' in bpy.context.preferences.addons:
         return _skinlab
+    _skinlab = None  # never loaded, or a factory reset disabled it: enable again
     import addon_utils
     build = os.path.join(REPO, 'build')
     reason = None

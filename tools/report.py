@@ -1,0 +1,347 @@
+"""Measure LBS against DQS and write the whole report: docs/comparison.md and its images in docs/img/.
+
+    blender -b --factory-startup --python-exit-code 1 --python tools/report.py -- [--out docs] [--no-images]
+        [--backend skinlab|armature] [--frames N]
+
+Measures, with Skinlab's two methods (skinlab.deform) and Blender's Armature modifier as the reference:
+  - the procedural arm (tools/comparison/arm.py): volume change against the rest pose, the smallest radius ratio
+    in the twisted joint (forearm twist 0..180 degrees), the largest distance between LBS and DQS;
+  - every character in data/gltf over its first animation clip: the same where the mesh is closed, the largest
+    distance between methods, and how long one deform of each method takes.
+Every number in the markdown comes from this run; the file says which machine and Blender made it.
+"""
+import argparse
+import datetime
+import os
+import platform
+import shutil
+import statistics
+import sys
+import time
+from array import array
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from comparison import arm as arm_mod  # noqa: E402
+from comparison import load, measure, methods  # noqa: E402
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+COMMAND = 'blender -b --factory-startup --python-exit-code 1 --python tools/report.py'
+TWISTS = (0, 30, 60, 90, 120, 150, 180)
+BENDS = (0, 30, 60, 90, 120)
+
+
+def cpu_name():
+    try:
+        for ln in open('/proc/cpuinfo', encoding='utf-8'):
+            if ln.startswith('model name'):
+                return ln.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or 'unknown CPU'
+
+
+def os_name():
+    try:
+        for ln in open('/etc/os-release', encoding='utf-8'):
+            if ln.startswith('PRETTY_NAME='):
+                return ln.split('=', 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    return platform.system()
+
+
+def polys(mesh):
+    return [tuple(p.vertices) for p in mesh.polygons]
+
+
+class Deformer:
+    """Deformed mesh-local positions of one mesh object by Skinlab (LBS/DQS) and by Blender's Armature modifier."""
+
+    def __init__(self, ob, rig, backend):
+        self.ob, self.rig = ob, rig
+        self.mod = methods.armature_modifier(ob)
+        self.sk = methods.load_skinlab(required=(backend == 'skinlab')) if backend != 'armature' else None
+        self.added = False
+
+    def blender(self, method, repeats=3):
+        """(positions, median seconds of one Armature-modifier evaluation) with Preserve Volume off/on."""
+        mod = self.mod
+        if self.added:
+            raise RuntimeError('measure Blender before Skinlab stands in for the Armature modifier')
+        mod.use_deform_preserve_volume = (method == 'DQS')
+        times = []
+        for _ in range(repeats):
+            self.ob.update_tag(refresh={'DATA'})
+            t0 = time.perf_counter()
+            bpy.context.view_layer.update()
+            times.append(time.perf_counter() - t0)
+        dg = bpy.context.evaluated_depsgraph_get()
+        ev = self.ob.evaluated_get(dg)
+        me = ev.to_mesh()
+        buf = array('f', bytes(12 * len(me.vertices)))
+        me.vertices.foreach_get('co', buf)
+        ev.to_mesh_clear()
+        return buf, statistics.median(times)
+
+    def skinlab(self, method, repeats=5):
+        """(positions, median seconds of one skinlab.deform call) for the current pose."""
+        if self.sk is None:
+            return None, None
+        if not self.added:
+            self.sk.add(self.ob, method='DQS', armature=self.rig)
+            self.added = True
+        dg = bpy.context.evaluated_depsgraph_get()
+        self.sk.deform(self.ob, depsgraph=dg, method=method)  # the first call may bind
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            buf = self.sk.deform(self.ob, depsgraph=dg, method=method)
+            times.append(time.perf_counter() - t0)
+        return buf, statistics.median(times)
+
+
+def pct(v):
+    return '%+.2f%%' % (100.0 * v)
+
+
+def arm_section(backend):
+    """Procedural arm: twist and bend sweeps. Returns (markdown lines, facts for the summary)."""
+    meshes, rig = load.load('arm')
+    ob = meshes[0]
+    rest = methods.rest_positions(ob)
+    tris = measure.triangles(polys(ob.data))
+    closed = measure.is_closed(rest, polys(ob.data))
+    v0 = measure.signed_volume(rest, tris)
+    ring = [i for i in range(len(rest) // 3)
+            if abs(rest[3 * i]) <= arm_mod.BLEND and -arm_mod.UPPER < rest[3 * i] < arm_mod.FORE]
+    d = Deformer(ob, rig, backend)
+    sweeps = []
+    # Blender's reference first (Skinlab turns the Armature modifier off once it stands in).
+    for kind, angles in (('twist', TWISTS), ('bend', BENDS)):
+        for ang in angles:
+            (arm_mod.twist if kind == 'twist' else arm_mod.bend)(rig, ang)
+            bl = {m: d.blender(m)[0] for m in ('LBS', 'DQS')}
+            sweeps.append([kind, ang, bl])
+    rows = []
+    for kind, ang, bl in sweeps:
+        (arm_mod.twist if kind == 'twist' else arm_mod.bend)(rig, ang)
+        sk = {m: d.skinlab(m)[0] for m in ('LBS', 'DQS')}
+        use = sk if sk['LBS'] is not None else bl
+        r = {'kind': kind, 'angle': ang}
+        for m in ('LBS', 'DQS'):
+            r['vol_' + m] = measure.signed_volume(use[m], tris) / v0 - 1.0
+            r['ratio_' + m] = measure.radius_ratio(rest, use[m], ring, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+            r['vsbl_' + m] = max(measure.distances(use[m], bl[m])) if sk['LBS'] is not None else None
+        r['lbs_dqs'] = max(measure.distances(use['LBS'], use['DQS']))
+        rows.append(r)
+    src = 'Skinlab' if d.sk is not None else 'Blender\'s Armature modifier (Skinlab not loaded)'
+    out = ['## The procedural arm', '',
+           'A capsule along +X built in code (`tools/comparison/arm.py`): %d vertices, %d faces, radius %.2f, '
+           'upper arm and forearm %.1f long, two bones; the forearm weight rises by smoothstep from 0 to 1 over '
+           'x in [-%.1f, %.1f] around the elbow. Closed mesh: %s. Rest volume %.4f.' % (
+               len(rest) // 3, len(ob.data.polygons), arm_mod.RADIUS, arm_mod.UPPER, arm_mod.BLEND, arm_mod.BLEND,
+               'yes' if closed else 'NO', v0),
+           '',
+           'Positions from %s. Radius ratio: over the %d vertices of the blend region, the smallest distance to '
+           'the bone axis, posed over rest (1 = the arm keeps its thickness, 0 = it collapses onto the axis). '
+           'Volume: signed tetrahedron sum, against the rest pose.' % (src, len(ring)), '']
+    for kind, title in (('twist', 'Forearm twist (about the bone axis)'), ('bend', 'Elbow bend')):
+        twist = kind == 'twist'
+        out += ['### %s' % title, '']
+        if not twist:
+            out += ['(No radius ratio here: a bend has no single axis to measure the radius against.)', '']
+        out += ['| angle |' + (' LBS radius ratio | DQS radius ratio |' if twist else '') +
+                ' LBS volume | DQS volume | largest LBS-DQS distance | Skinlab vs Blender, LBS / DQS |',
+                '|---:|' + ('---:|---:|' if twist else '') + '---:|---:|---:|---:|']
+        for r in rows:
+            if r['kind'] != kind:
+                continue
+            agree = ('%.1e / %.1e' % (r['vsbl_LBS'], r['vsbl_DQS'])) if r['vsbl_LBS'] is not None else 'n/a'
+            ratios = '%.3f | %.3f | ' % (r['ratio_LBS'], r['ratio_DQS']) if twist else ''
+            out.append('| %d | %s%s | %s | %.4f | %s |' % (
+                r['angle'], ratios, pct(r['vol_LBS']), pct(r['vol_DQS']), r['lbs_dqs'], agree))
+        out.append('')
+    t180 = next(r for r in rows if r['kind'] == 'twist' and r['angle'] == 180)
+    b120 = next(r for r in rows if r['kind'] == 'bend' and r['angle'] == 120)
+    facts = {'t180': t180, 'b120': b120, 'v': len(rest) // 3}
+    return out, facts
+
+
+def character_section(path, backend, n_frames):
+    meshes, rig = load.load(path)
+    name = os.path.basename(path)
+    scene = bpy.context.scene
+    act = rig.animation_data.action if rig.animation_data else None
+    if act is None and bpy.data.actions:
+        act = bpy.data.actions[0]
+        from comparison import compat
+        compat.assign_action(rig, act)
+    f0, f1 = (int(act.frame_range[0]), int(act.frame_range[1])) if act else (scene.frame_current, scene.frame_current)
+    frames = sorted({round(f0 + (f1 - f0) * k / max(1, n_frames - 1)) for k in range(n_frames)})
+    res = []
+    for ob in meshes:
+        rest = methods.rest_positions(ob)
+        if not rest:
+            continue
+        ps = polys(ob.data)
+        lo = [min(rest[k::3]) for k in range(3)]
+        hi = [max(rest[k::3]) for k in range(3)]
+        diag = sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5
+        closed = measure.is_closed(rest, ps, tol=1e-5 * diag)
+        tris = measure.triangles(ps)
+        v0 = measure.signed_volume(rest, tris)
+        d = Deformer(ob, rig, backend)
+        bl = {}
+        bl_t = {'LBS': [], 'DQS': []}
+        for f in frames:
+            scene.frame_set(f)
+            for m in ('LBS', 'DQS'):
+                pos, t = d.blender(m)
+                bl[(f, m)] = pos
+                bl_t[m].append(t)
+        sk_t = {'LBS': [], 'DQS': []}
+        vol = {'LBS': [], 'DQS': []}
+        dist, agree = 0.0, {'LBS': 0.0, 'DQS': 0.0}
+        for f in frames:
+            scene.frame_set(f)
+            use = {}
+            for m in ('LBS', 'DQS'):
+                pos, t = d.skinlab(m)
+                if pos is None:
+                    pos = bl[(f, m)]
+                else:
+                    sk_t[m].append(t)
+                    agree[m] = max(agree[m], max(measure.distances(pos, bl[(f, m)])))
+                use[m] = pos
+                if closed and abs(v0) > 0:
+                    vol[m].append(measure.signed_volume(pos, tris) / v0 - 1.0)
+            dist = max(dist, max(measure.distances(use['LBS'], use['DQS'])))
+        res.append({'file': name, 'mesh': ob.name, 'verts': len(rest) // 3, 'bones': len(rig.data.bones),
+                    'closed': closed, 'frames': frames, 'action': act.name if act else None,
+                    'vol': vol, 'dist': dist, 'diag': diag, 'agree': agree if d.sk else None,
+                    'sk_ms': {m: 1e3 * statistics.median(v) for m, v in sk_t.items() if v},
+                    'bl_ms': {m: 1e3 * statistics.median(v) for m, v in bl_t.items()}})
+    return res
+
+
+def vol_range(v):
+    if not v:
+        return 'open mesh'
+    return '%s .. %s' % (pct(min(v)), pct(max(v)))
+
+
+def characters_md(results):
+    out = ['## The characters in data/gltf', '',
+           'Each mesh over its first animation clip, at the frames listed; positions from Skinlab (mesh-local). '
+           '"closed": after welding vertices that coincide (importers split them at UV seams) every edge has '
+           'two faces; volume change is measured only there. Distances are in mesh units and as a share of the '
+           'rest bounding-box diagonal. Times: median of 5 `skinlab.deform` calls (bone matrices read from '
+           'the depsgraph plus the C kernel; not the attribute write or the Geometry Nodes evaluation that '
+           'showing the result adds), and for Blender\'s Armature modifier the median of 3 depsgraph updates '
+           'of that one object (the whole modifier evaluation, the mesh copy included).', '',
+           '| file | mesh | vertices | bones | closed | frames | LBS volume | DQS volume | largest LBS-DQS distance '
+           '| Skinlab vs Blender, LBS / DQS | Skinlab LBS / DQS ms | Blender LBS / DQS ms |',
+           '|---|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|']
+    for r in results:
+        fr = r['frames']
+        out.append('| %s | %s | %d | %d | %s | %s (%d) | %s | %s | %.4g (%.2f%%) | %s | %s | %.2f / %.2f |' % (
+            r['file'], r['mesh'], r['verts'], r['bones'], 'yes' if r['closed'] else 'no',
+            '%d..%d' % (fr[0], fr[-1]), len(fr), vol_range(r['vol']['LBS']), vol_range(r['vol']['DQS']),
+            r['dist'], 100.0 * r['dist'] / r['diag'] if r['diag'] else 0.0,
+            ('%.1e / %.1e' % (r['agree']['LBS'], r['agree']['DQS'])) if r['agree'] else 'n/a',
+            ('%.3f / %.3f' % (r['sk_ms']['LBS'], r['sk_ms']['DQS'])) if r['sk_ms'] else 'n/a',
+            r['bl_ms']['LBS'], r['bl_ms']['DQS']))
+    out.append('')
+    return out
+
+
+IMAGES = (
+    # (file in docs/img, turntable arguments, caption)
+    ('arm_twist180.png', ['--input', 'arm', '--twist', '180', '--closeup', 'auto', '--methods', 'lbs,dqs,heat',
+                          '--resolution', '220x150'], 'The arm, forearm twisted 180 degrees: LBS collapses to a '
+                                                     'candy wrapper, DQS keeps the radius.'),
+    ('arm_bend120.png', ['--input', 'arm', '--bend', '120', '--closeup', 'auto', '--methods', 'lbs,dqs,heat',
+                         '--resolution', '220x150'], 'The arm, elbow bent 120 degrees: LBS loses volume inside '
+                                                    'the elbow, DQS bulges outward a little.'),
+    ('cesiumman_elbow_twist180.png', ['--input', os.path.join(REPO, 'data', 'gltf', 'CesiumMan.glb'), '--twist',
+                                      '180', '--closeup', 'auto', '--azimuth', '0', '--methods', 'lbs,dqs,heat',
+                                      '--resolution', '180x150'],
+     'CesiumMan (c) 2017 Cesium, CC-BY 4.0: the elbow bone twisted 180 degrees from the rest pose.'),
+)
+
+
+def render_images(out_dir, backend):
+    import turntable
+    made = []
+    img_dir = os.path.join(out_dir, 'img')
+    os.makedirs(img_dir, exist_ok=True)
+    for fname, args, caption in IMAGES:
+        tmp = os.path.join(REPO, 'build', 'report', os.path.splitext(fname)[0])
+        turntable.main(args + ['--out', tmp, '--backend', backend])
+        shutil.copyfile(os.path.join(tmp, 'frames', 'frame_0001.png'), os.path.join(img_dir, fname))
+        made.append((fname, caption))
+    return made
+
+
+def main(argv):
+    p = argparse.ArgumentParser(prog='report.py')
+    p.add_argument('--out', default=os.path.join(REPO, 'docs'), help='folder for comparison.md and img/')
+    p.add_argument('--no-images', action='store_true')
+    p.add_argument('--backend', default='skinlab', choices=('skinlab', 'armature'),
+                   help='armature: measure Blender\'s Armature modifier only (when Skinlab is not built)')
+    p.add_argument('--frames', type=int, default=8, help='frames sampled from each clip')
+    a = p.parse_args(argv)
+    t0 = time.perf_counter()
+    arm_md, facts = arm_section(a.backend)
+    print('report: arm done (%.1fs)' % (time.perf_counter() - t0))
+    gltf_dir = os.path.join(REPO, 'data', 'gltf')
+    chars = []
+    for f in sorted(os.listdir(gltf_dir)):
+        if f.endswith(('.glb', '.gltf')):
+            chars += character_section(os.path.join(gltf_dir, f), a.backend, a.frames)
+            print('report: %s done (%.1fs)' % (f, time.perf_counter() - t0))
+    imgs = [] if a.no_images else render_images(a.out, a.backend if a.backend == 'armature' else 'skinlab')
+    sk = methods.load_skinlab() if a.backend == 'skinlab' else None
+    t180, b120 = facts['t180'], facts['b120']
+    when = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    md = ['# LBS against DQS: the comparison', '',
+          '<!-- Written by tools/report.py: edit that, not this file. -->', '',
+          'Made by `%s` on %s: %s (kernel %s), %s, %d CPU threads; Blender %s%s.' % (
+              COMMAND, when, os_name(), platform.release(), cpu_name(), os.cpu_count() or 0,
+              bpy.app.version_string,
+              ', Skinlab add-on %s' % '.'.join(map(str, sk.bl_info['version'])) if sk else
+              ', Skinlab not loaded: Blender\'s Armature modifier only'),
+          'Run it again to regenerate every number and image here (this run took %.0f s).' % (
+              time.perf_counter() - t0), '',
+          '## In short', '',
+          '- Forearm twisted 180 degrees: the smallest radius in the joint is %.3f of the rest radius with LBS '
+          'and %.3f with DQS; the arm\'s volume changes by %s (LBS) and %s (DQS).' % (
+              t180['ratio_LBS'], t180['ratio_DQS'], pct(t180['vol_LBS']), pct(t180['vol_DQS'])),
+          '- Elbow bent 120 degrees: volume %s with LBS, %s with DQS; the methods differ by up to %.3f '
+          '(the arm\'s radius is %.2f).' % (pct(b120['vol_LBS']), pct(b120['vol_DQS']), b120['lbs_dqs'],
+                                            arm_mod.RADIUS),
+          '']
+    if imgs:
+        md += ['Left to right: LBS, DQS, and the DQS result coloured by the distance between the two (dark blue '
+               'zero, red the largest, printed in the label). Rendered by `tools/turntable.py` (Workbench).', '']
+        for fname, caption in imgs:
+            md += ['![%s](img/%s)' % (caption, fname), '', '*%s*' % caption, '']
+    md += arm_md + characters_md(chars)
+    md += ['## Notes', '',
+           '- A mesh counts as closed only if the weld leaves no boundary or non-manifold edge; open meshes get '
+           'no volume figure, since a signed tetrahedron sum is not a volume there.',
+           '- "Skinlab vs Blender" is the largest per-vertex distance between Skinlab and Blender\'s Armature '
+           'modifier (Preserve Volume off for LBS, on for DQS) at the same pose.',
+           '- Times are single measurements on a shared machine: compare methods within one row, not across runs.',
+           '']
+    os.makedirs(a.out, exist_ok=True)
+    path = os.path.join(a.out, 'comparison.md')
+    with open(path, 'w', encoding='utf-8') as f:
+        f.write('\n'.join(md))
+    print('report: wrote %s (%.1fs)' % (path, time.perf_counter() - t0))
+
+
+if __name__ == '__main__':
+    main(sys.argv[sys.argv.index('--') + 1:] if '--' in sys.argv else [])
