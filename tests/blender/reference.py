@@ -259,8 +259,10 @@ def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2):
         raise AssertionError("%s: the frames do not move the mesh (%.3g of the diagonal)" % (label, motion))
     if len(methods) == 2:
         lbs_dqs = max(max_distance(a, b)[0] for a, b in zip(refs['LBS'], refs['DQS'])) / diag
-        if not lbs_dqs > 1e-6:
-            raise AssertionError("%s: Preserve Volume changes nothing (%.3g)" % (label, lbs_dqs))
+        # More than twice the DQS tolerance: Skinlab running the other method could not pass.
+        if not lbs_dqs > 2 * TOL['DQS']:
+            raise AssertionError("%s: Preserve Volume changes too little to tell the methods apart (%.3g)"
+                                 % (label, lbs_dqs))
     report, over = [], []
     for method in methods:
         by_mod, by_api = skinlab_frames(skinlab, obj, arm, frames, method)

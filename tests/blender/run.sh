@@ -135,7 +135,8 @@ for j in "${JOBS[@]}"; do
   fi
   P=$((P + p)); F=$((F + f)); S=$((S + s))
 done
-echo "run.sh: ${#JOBS[@]} runs, ${#NA[@]} n/a, $S skipped, $(( $(date +%s) - t0 )) s; missing Blenders: ${MISSING[*]:-none}"
+echo "run.sh: ${#JOBS[@]} runs, ${#NA[@]} n/a, $S skipped, $(( $(date +%s) - t0 )) s;" \
+  "missing Blenders: ${MISSING[*]:-none}"
 # A missing Blender in CI counts as one failed case, so the summary can never read "0 failed" then.
 if [ "$CI" = true ] && [ "${#MISSING[@]}" -gt 0 ]; then F=$((F + ${#MISSING[@]})); fi
 [ "$F" -gt 0 ] && status=1

@@ -15,7 +15,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 
-import math  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import unittest  # noqa: E402
@@ -185,6 +184,10 @@ class RenderTest(unittest.TestCase):
         tag = "%s_%s" % (method, "f" if len(frames) == 1 else "a")
         want = render(self.paths["ref_" + method], "ref_" + tag, frames, False)
         got = render(self.paths["skin_" + method], "skin_" + tag, frames, True)
+        other = None
+        if len(frames) == 1:
+            # The other method's reference must look different, or a swapped method would pass.
+            other = render(self.paths["ref_" + ('DQS' if method == 'LBS' else 'LBS')], "other_" + tag, frames, False)
         prev = None
         for f in frames:
             r, g = pixels(want[f]), pixels(got[f])
@@ -197,6 +200,11 @@ class RenderTest(unittest.TestCase):
             if prev is not None:
                 self.assertGreater(diff(prev, r)[1], 0.0005, "frames %d and %d render alike" % (f - 1, f))
             prev = r
+            if other is not None:
+                swapped = diff(pixels(other[f]), g)[1]
+                print("  render %s frame %d: %.4f of pixels differ from the other method's reference"
+                      % (method, f, swapped))
+                self.assertGreater(swapped, 10 * MAX_DIFF_PIXELS, "frame %d: LBS and DQS render alike" % f)
             self.assertLessEqual(off, MAX_DIFF_PIXELS, "%s frame %d: %.4f of pixels differ (max channel diff %.3f)"
                                  % (method, f, off, worst))
 
