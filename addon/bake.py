@@ -82,6 +82,16 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
         raise SkinlabError("bake needs a mesh object, got %s" % (obj.type if obj is not None else "nothing"))
     if not filepath:
         raise SkinlabError("bake needs a file path")
+    if method not in (None, 'LBS', 'DQS'):
+        raise SkinlabError("unknown method %r: use 'LBS', 'DQS' or None (the object's setting)" % (method,))
+    live = apply.find_modifier(obj)
+    if live is None:
+        raise SkinlabError("'%s' has no Skinlab modifier: add Skinlab first (the bake records what Skinlab shows)"
+                           % obj.name)
+    bad = apply.geometry_changers_before(obj, live)
+    if bad:
+        raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below "
+                           "Skinlab" % ", ".join(bad))
     scene = scene or bpy.context.scene
     frame_start, frame_end = _check_range(scene, frame_start, frame_end)
     path = os.path.abspath(bpy.path.abspath(filepath))
@@ -235,6 +245,19 @@ class SKINLAB_OT_bake_pc2(bpy.types.Operator, ExportHelper):
         return {'FINISHED'}
 
 
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "method")
+        layout.prop(self, "use_scene_range")
+        col = layout.column(align=True)
+        col.active = not self.use_scene_range
+        col.prop(self, "frame_start")
+        col.prop(self, "frame_end")
+        layout.prop(self, "relative_path")
+
+
 class SKINLAB_OT_unbake(bpy.types.Operator):
     """Remove the baked Mesh Cache modifier and go back to live Skinlab deformation (the file is kept)"""
     bl_idname = "skinlab.unbake"
@@ -252,11 +275,41 @@ class SKINLAB_OT_unbake(bpy.types.Operator):
         return {'FINISHED'}
 
 
+class OBJECT_PT_skinlab_bake(bpy.types.Panel):
+    """Under the Skinlab panel: bake for a farm, or go back to live skinning."""
+    bl_label = "Bake for Render Farms"
+    bl_space_type = 'PROPERTIES'
+    bl_region_type = 'WINDOW'
+    bl_context = "object"
+    bl_parent_id = "OBJECT_PT_skinlab"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.object
+        return obj is not None and obj.type == 'MESH' and (
+            apply.find_modifier(obj) is not None or find_bake_modifier(obj) is not None)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        mod = find_bake_modifier(context.object)
+        if mod is not None:
+            col = layout.column()
+            col.enabled = False
+            col.prop(mod, "filepath", text="Cache")
+            col.prop(mod, "frame_start", text="First Frame")
+            layout.operator(SKINLAB_OT_unbake.bl_idname, icon='LOOP_BACK')
+        layout.operator(SKINLAB_OT_bake_pc2.bl_idname, text="Re-Bake to PC2" if mod else "Bake to PC2",
+                        icon='FILE_CACHE')
+
+
 def _menu_export(self, context):
     self.layout.operator(SKINLAB_OT_bake_pc2.bl_idname, text="Skinlab Bake (.pc2)")
 
 
-_classes = (SKINLAB_OT_bake_pc2, SKINLAB_OT_unbake)
+_classes = (SKINLAB_OT_bake_pc2, SKINLAB_OT_unbake, OBJECT_PT_skinlab_bake)
 
 
 def register():

@@ -302,6 +302,13 @@ def build(rig, name, convert_axes=True, collection=None):
         collection = collection or bpy.context.scene.collection
         collection.objects.link(arm_obj)
         collection.objects.link(mesh_obj)
+        if not arm_obj.visible_get():
+            # The active collection is excluded or hidden: edit mode, needed to make bones, would refuse.
+            for o in (arm_obj, mesh_obj):
+                collection.objects.unlink(o)
+                bpy.context.scene.collection.objects.link(o)
+            rig.warnings.append("the active collection '%s' is hidden or excluded: imported into the scene's "
+                                "collection" % collection.name)
 
         _build_bones(rig, arm_obj, conv)
 
@@ -379,7 +386,8 @@ def load(obj_path, skeleton_path=None, attachment_path=None, name=None, convert_
     """
     rig = read_rig(obj_path, skeleton_path, attachment_path)
     name = name or os.path.splitext(os.path.basename(obj_path))[0]
-    if bpy.context.object and bpy.context.object.mode != 'OBJECT' and bpy.ops.object.mode_set.poll():
+    active = getattr(bpy.context, "object", None)
+    if active is not None and active.mode != 'OBJECT' and bpy.ops.object.mode_set.poll():
         bpy.ops.object.mode_set(mode='OBJECT')
     mesh_obj, arm_obj = build(rig, name, convert_axes, bpy.context.collection)
     for w in rig.warnings:
@@ -411,6 +419,9 @@ if bpy is not None:
                 mesh_obj, arm_obj = load(self.filepath, convert_axes=self.convert_axes)
             except SkinlabError as e:
                 self.report({'ERROR'}, str(e))
+                return {'CANCELLED'}
+            except RuntimeError as e:  # Blender refused a step (say, the active collection is hidden)
+                self.report({'ERROR'}, "Import failed: %s" % e)
                 return {'CANCELLED'}
             for w in load.last_warnings:
                 self.report({'WARNING'}, w)

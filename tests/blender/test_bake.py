@@ -276,6 +276,21 @@ class BakeOperatorAndErrors(unittest.TestCase):
         self.assertFalse(os.path.exists(path))
         self.assertEqual([(m.name, m.show_viewport, m.show_render) for m in self.obj.modifiers], before)
 
+    def test_object_without_skinlab_or_bad_method_is_refused(self):
+        plain = bpy.data.objects.new("Plain", self.obj.data.copy())
+        bpy.context.scene.collection.objects.link(plain)
+        try:
+            with self.assertRaises(skinlab.SkinlabError) as ctx:
+                bake.bake_pc2(plain, os.path.join(OUT, "plain.pc2"))
+            self.assertIn("no Skinlab modifier", str(ctx.exception))
+            self.assertFalse(os.path.exists(os.path.join(OUT, "plain.pc2")))
+        finally:
+            bpy.data.objects.remove(plain)
+        with self.assertRaises(skinlab.SkinlabError) as ctx:
+            bake.bake_pc2(self.obj, os.path.join(OUT, "bad_method.pc2"), method='CoR')
+        self.assertIn("unknown method", str(ctx.exception))
+        self.assertTrue(hasattr(bpy.types, "OBJECT_PT_skinlab_bake"))  # the panel under Skinlab's
+
     def test_missing_folder_is_refused(self):
         with self.assertRaises(skinlab.SkinlabError) as ctx:
             bake.bake_pc2(self.obj, os.path.join(OUT, "no", "such", "folder", "x.pc2"))

@@ -272,6 +272,20 @@ class LoadApi(unittest.TestCase):
         head = arm_obj.data.bones["head"]
         self.assertLess((head.tail_local - Vector(JOINTS[3])).length, 1e-5)
 
+    def test_hidden_active_collection(self):
+        coll = bpy.data.collections.new("Hidden")
+        bpy.context.scene.collection.children.link(coll)
+        layer_coll = bpy.context.view_layer.layer_collection.children[coll.name]
+        bpy.context.view_layer.active_layer_collection = layer_coll
+        layer_coll.exclude = True
+        try:
+            self.assertEqual(bpy.ops.skinlab.import_pinocchio(filepath=OBJ), {'FINISHED'})
+            mesh_obj = bpy.data.objects["cesiumman_pinocchio_frame"]
+            self.assertEqual(len(mesh_obj.parent.data.bones), 17)
+            self.assertIn(mesh_obj.name, bpy.context.scene.collection.objects)
+        finally:
+            bpy.data.collections.remove(coll)
+
     def test_generic_names_and_unreferenced_vertex(self):
         # Four joints (three bones) and an OBJ with one extra vertex no face uses, placed first: the rows follow
         # the referenced vertices only, as Pinocchio writes them.
