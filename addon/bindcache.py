@@ -17,6 +17,7 @@ from .native import SkinlabError
 class Entry:
     def __init__(self, key):
         self.key = key
+        self.token = None
         self.signature = None
         self.bone_names = []
         self.rest = self.offsets = self.bones = self.weights = None
@@ -91,6 +92,12 @@ def keys():
     return list(_entries)
 
 
+def identity(obj):
+    """What tells one object from another that took its name: session_uid (4.x+), else the address."""
+    uid = getattr(obj, "session_uid", None)
+    return ("uid", uid) if uid is not None else ("ptr", obj.as_pointer())
+
+
 def signature(obj, arm):
     mesh = obj.data
     return (len(mesh.vertices), len(mesh.edges), len(mesh.polygons), len(mesh.loops),
@@ -133,6 +140,11 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
     mesh_eval_obj / arm_eval: the evaluated objects whose transforms place the bones (defaults: the originals)."""
     check_mesh(obj)
     e = entry(obj)
+    token = identity(obj)
+    if token != e.token:
+        # Another object under the same name (deleted and made again), or the same one after undo: re-read once.
+        e.needs_check = True
+        e.token = token
     sig = signature(obj, arm)
     rebuild = False
     if sig != e.signature or e.rest is None:

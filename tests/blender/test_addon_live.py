@@ -1,0 +1,130 @@
+"""The handlers: frame change, pose change + depsgraph update, save and reload, undo, a file opened without the
+add-on. Every check compares the Skinlab modifier's evaluated mesh with Blender's own Armature modifier."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import common  # noqa: E402
+import test_addon_rig as rig  # noqa: E402
+
+import unittest  # noqa: E402
+
+import addon_utils  # noqa: E402
+import bpy  # noqa: E402
+from mathutils import Quaternion  # noqa: E402
+
+skinlab = common.enable_addon()
+FRAMES = ((1, 0.0), (10, 1.2), (20, -0.8))
+
+
+def objects():
+    """The rig's objects, fetched afresh (undo and file loads replace the Python objects)."""
+    return bpy.data.objects["Rig"], bpy.data.objects["RigArmature"]
+
+
+class LiveTest(unittest.TestCase):
+    def setUp(self):
+        rig.clear_scene()
+        obj, arm = rig.build_rig()
+        rig.key_poses(arm, FRAMES)
+        bpy.context.scene.frame_set(1)
+        self.rest = rig.rest(obj)
+        self.diag = rig.diagonal(self.rest)
+
+    def assertMatches(self, method, what):
+        obj, _ = objects()
+        ref = rig.blender_reference(obj, method)
+        got = rig.evaluated(obj)
+        err = rig.max_error(got, ref) / self.diag
+        self.assertLessEqual(err, rig.TOL[method], "%s: %.3g of the diagonal off Blender's" % (what, err))
+        return ref
+
+    def test_frame_change(self):
+        obj, _ = objects()
+        skinlab.add(obj, method='DQS')
+        seen = []
+        for frame in (10, 20, 15, 1):  # each frame a new pose (frame 1 is the current one)
+            count = obj.skinlab.deform_count
+            bpy.context.scene.frame_set(frame)
+            self.assertGreater(obj.skinlab.deform_count, count, "frame %d: the handler did not run" % frame)
+            seen.append(self.assertMatches('DQS', "frame %d" % frame))
+        self.assertGreater(rig.max_error(seen[0], seen[3]) / self.diag, 0.1)  # the frames do move the mesh
+
+    def test_pose_change_then_depsgraph_update(self):
+        obj, arm = objects()
+        skinlab.add(obj, method='LBS')
+        before = rig.evaluated(obj)
+        arm.pose.bones["upper"].rotation_quaternion = Quaternion((0, 1, 0), 0.7)
+        bpy.context.view_layer.update()
+        ref = self.assertMatches('LBS', "after a pose change")
+        self.assertGreater(rig.max_error(ref, before) / self.diag, 0.05)
+        # Moving the mesh object relative to the armature changes the deformation too.
+        obj.location.x += 0.5
+        bpy.context.view_layer.update()
+        self.assertMatches('LBS', "after moving the mesh object")
+        # Our own write must not start a loop: one more update with nothing changed deforms nothing.
+        count = obj.skinlab.deform_count
+        bpy.context.view_layer.update()
+        bpy.context.view_layer.update()
+        self.assertEqual(obj.skinlab.deform_count, count)
+
+    def test_save_and_reload(self):
+        obj, _ = objects()
+        skinlab.add(obj, method='DQS')
+        bpy.context.scene.frame_set(10)
+        self.assertMatches('DQS', "before saving")
+        path = os.path.join(common.SCRATCH, "addon_live_reload.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        bpy.ops.wm.open_mainfile(filepath=path)
+        obj, _ = objects()
+        self.assertIsNotNone(skinlab.apply.find_modifier(obj))
+        self.assertMatches('DQS', "just opened (the attribute holds frame 10)")
+        bpy.context.scene.frame_set(20)
+        self.assertMatches('DQS', "frame 20 after reload")
+        self.assertFalse(skinlab.status(obj)["error"], skinlab.status(obj)["status"])
+
+    def test_undo(self):
+        obj, arm = objects()
+        skinlab.add(obj, method='LBS')
+        bpy.context.scene.frame_set(10)
+        bpy.ops.ed.undo_push(message="frame 10")
+        arm.pose.bones["lower"].rotation_quaternion = Quaternion((1, 0, 0), 0.6)
+        bpy.context.view_layer.update()
+        moved = self.assertMatches('LBS', "posed")
+        bpy.ops.ed.undo_push(message="posed")
+        bpy.ops.ed.undo()
+        obj, arm = objects()
+        back = self.assertMatches('LBS', "after undo")
+        self.assertGreater(rig.max_error(back, moved) / self.diag, 0.05)  # undo did change the pose
+        bpy.ops.ed.redo()
+        self.assertMatches('LBS', "after redo")
+        bpy.context.scene.frame_set(20)
+        self.assertMatches('LBS', "frame 20 after undo and redo")
+
+    def test_opens_without_the_addon(self):
+        obj, _ = objects()
+        skinlab.add(obj, method='DQS')
+        bpy.context.scene.frame_set(20)
+        last = self.assertMatches('DQS', "before saving")
+        path = os.path.join(common.SCRATCH, "addon_live_no_addon.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        addon_utils.disable("skinlab", default_set=True)
+        try:
+            self.assertFalse(hasattr(bpy.types.Object, "skinlab"))
+            bpy.ops.wm.open_mainfile(filepath=path)
+            obj, _ = objects()
+            got = rig.evaluated(obj)
+            self.assertLess(rig.max_error(got, last) / self.diag, 1e-6)  # the last written pose, not zeros
+            self.assertGreater(rig.max_error(got, self.rest) / self.diag, 0.05)
+            self.assertEqual(rig.rest(obj), self.rest)  # the mesh's own coordinates are untouched
+            bpy.context.scene.frame_set(10)  # no handler, no traceback: still the last pose
+            self.assertLess(rig.max_error(rig.evaluated(obj), last) / self.diag, 1e-6)
+        finally:
+            common.enable_addon()
+        # With the add-on back, the next frame change deforms again.
+        bpy.context.scene.frame_set(1)
+        self.assertMatches('DQS', "add-on enabled again")
+
+
+if __name__ == "__main__":
+    common.main()
