@@ -60,8 +60,19 @@ class GltfReference(unittest.TestCase):
         self.assertTrue(clips, "%s: no animation clips" % filename)
         report, over = [], []
         for obj in meshes:
+            seen = []
             for action in clips:
                 frames = ref.play_clip(arm, action)
+                # The clip really plays: on 5.x the action needs its slot, and no other clip may stay on.
+                self.assertEqual(arm.animation_data.action, action)
+                if hasattr(arm.animation_data, "action_slot"):
+                    self.assertIsNotNone(arm.animation_data.action_slot, "%s: no action slot" % action.name)
+                bpy.context.scene.frame_set(frames[0] + 5)
+                here = ref.evaluated_positions(obj)
+                for other, pos in seen:
+                    self.assertGreater(ref.max_distance(here, pos)[0], 0.0, "clips %s and %s give the same pose"
+                                       % (other, action.name))
+                seen.append((action.name, here))
                 label = "%s%s %s %s" % ("moved " if moved else "", filename, obj.name[:10], ref.clip_name(action))
                 r, o = ref.compare_frames(skinlab, obj, arm, frames, METHODS, label)
                 report += r
