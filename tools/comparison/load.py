@@ -44,9 +44,23 @@ def load(path):
             bpy.ops.import_scene.fbx(filepath=path)
         elif ext == '.obj':
             sk = methods.load_skinlab()
-            if sk is None or not hasattr(sk, 'io_pinocchio'):
+            try:
+                import importlib
+                pino = importlib.import_module(sk.__name__ + '.io_pinocchio') if sk else None
+            except ImportError:
+                pino = None
+            if pino is None:
                 raise InputError('a Pinocchio rig (OBJ) needs the skinlab add-on with io_pinocchio built (./build.sh)')
-            mesh, rig = sk.io_pinocchio.load(path)
+            try:
+                mesh, rig = pino.load(path)
+            except Exception as e:  # PinocchioError names the file and line
+                raise InputError(str(e))
+            # Pinocchio bones are named after the joint they end at: the forearm is the one ending at the hand.
+            fore = next((b.name for b in rig.data.bones if b.parent and 'elbow' in b.parent.name.lower()), None)
+            if fore:
+                rig['comparison_elbow'] = fore
+            for p in mesh.data.polygons:
+                p.use_smooth = True  # the OBJ has no normals: shade it smooth like the other characters
             return [mesh], rig
         else:
             raise InputError('unsupported input %s: give a .blend, .glb, .gltf, .fbx, .obj (Pinocchio) or "arm"' % path)
@@ -104,6 +118,9 @@ def apply_pose(rig, pose, keep_others=True):
 
 def find_elbow(rig):
     """A forearm bone: by name (forearm, lowerarm, elbow), else the highest middle bone of a three-bone limb."""
+    hint = rig.get('comparison_elbow')
+    if hint in rig.data.bones:
+        return hint
     names = [b.name for b in rig.data.bones]
     for pat in ('forearm', 'lowerarm', 'lower_arm', 'elbow'):
         hit = [n for n in names if pat in n.lower().replace('.', '_')]
