@@ -269,8 +269,8 @@ def run_block(block, obj, arm, path, skinlab, budget, refs, ref_key, record):
     start = time.perf_counter()
     i = -WARMUP
     while True:
-        timed = i >= 0
-        if timed and ((len(block.times) >= 7 and time.perf_counter() - start > budget) or len(block.times) >= 40):
+        timed = i >= 0  # i counts this call's timed updates: at least 7, at most 40, within the budget if it can
+        if timed and ((i >= 7 and time.perf_counter() - start > budget) or i >= 40):
             break
         k = i % N_POSES
         before = skinlab.status(obj)["deform_count"] if skinlab else 0
