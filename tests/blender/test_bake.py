@@ -291,6 +291,25 @@ class BakeOperatorAndErrors(unittest.TestCase):
         self.assertIn("unknown method", str(ctx.exception))
         self.assertTrue(hasattr(bpy.types, "OBJECT_PT_skinlab_bake"))  # the panel under Skinlab's
 
+    def test_undo_and_redo(self):
+        self.assertIn('UNDO', bake.SKINLAB_OT_bake_pc2.bl_options)
+        bpy.context.view_layer.objects.active = self.obj
+        bpy.ops.ed.undo_push(message="before bake")
+        path = os.path.join(OUT, "undo.pc2")
+        self.assertEqual(bpy.ops.skinlab.bake_pc2(filepath=path, relative_path=False), {'FINISHED'})
+        bpy.ops.ed.undo_push(message="Bake to PC2")  # what the UI does after an UNDO operator
+        bpy.ops.ed.undo()
+        obj = bpy.data.objects["Tube"]
+        self.assertIsNone(bake.find_bake_modifier(obj))
+        self.assertTrue(skinlab.apply.find_modifier(obj).show_render)
+        bpy.ops.ed.redo()
+        obj = bpy.data.objects["Tube"]
+        self.assertIsNotNone(bake.find_bake_modifier(obj))
+        self.assertFalse(skinlab.apply.find_modifier(obj).show_render)
+        self.assertTrue(os.path.exists(path))  # the file is not undone: it is outside the .blend
+        bake.unbake(obj)
+        type(self).obj = obj
+
     def test_missing_folder_is_refused(self):
         with self.assertRaises(skinlab.SkinlabError) as ctx:
             bake.bake_pc2(self.obj, os.path.join(OUT, "no", "such", "folder", "x.pc2"))

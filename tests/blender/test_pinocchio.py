@@ -272,6 +272,19 @@ class LoadApi(unittest.TestCase):
         head = arm_obj.data.bones["head"]
         self.assertLess((head.tail_local - Vector(JOINTS[3])).length, 1e-5)
 
+    def test_undo_and_redo(self):
+        self.assertIn('UNDO', io_pinocchio.SKINLAB_OT_import_pinocchio.bl_options)
+        bpy.ops.ed.undo_push(message="before import")
+        self.assertEqual(bpy.ops.skinlab.import_pinocchio(filepath=OBJ), {'FINISHED'})
+        bpy.ops.ed.undo_push(message="Import Pinocchio Rig")  # what the UI does after an UNDO operator
+        self.assertEqual(len(bpy.data.objects), 2)
+        bpy.ops.ed.undo()
+        self.assertEqual(len(bpy.data.objects), 0)
+        bpy.ops.ed.redo()
+        mesh_obj = bpy.data.objects["cesiumman_pinocchio_frame"]
+        self.assertEqual(len(mesh_obj.data.vertices), 2338)
+        self.assertEqual(len(mesh_obj.parent.data.bones), 17)
+
     def test_hidden_active_collection(self):
         coll = bpy.data.collections.new("Hidden")
         bpy.context.scene.collection.children.link(coll)
