@@ -1,0 +1,139 @@
+/* context.c - contexts (worker pool + per-call scratch) and skl_deform. */
+#include "internal.h"
+
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define MAX_THREADS 256u
+
+static void *alloc_table(size_t floats)
+{
+    /* Large and mostly untouched for small rigs: the pages cost nothing until a pose writes them. */
+    return aligned_alloc(64, floats * sizeof(float));
+}
+
+static uint32_t detect_simd(uint32_t flags)
+{
+    if (flags & SKL_CONTEXT_FORCE_SCALAR) return SKL_SIMD_SCALAR;
+    const char *env = getenv("SKINLAB_SIMD");
+    if (env && strcmp(env, "scalar") == 0) return SKL_SIMD_SCALAR;
+    return skl_cpu_has_avx2() ? SKL_SIMD_AVX2 : SKL_SIMD_SCALAR;
+}
+
+SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx)
+{
+    if (!out_ctx) return SKL_ERR_NULL_ARGUMENT;
+    *out_ctx = NULL;
+    if (flags & ~SKL_CONTEXT_FORCE_SCALAR) return SKL_ERR_OPTIONS;
+    if (n_threads == 0) {
+        long n = sysconf(_SC_NPROCESSORS_ONLN);
+        n_threads = n > 0 ? (uint32_t)(n < (long)MAX_THREADS ? n : (long)MAX_THREADS) : 1u;
+    }
+    if (n_threads > MAX_THREADS) n_threads = MAX_THREADS;
+
+    skl_context *ctx = calloc(1, sizeof *ctx);
+    if (!ctx) return SKL_ERR_OUT_OF_MEMORY;
+    ctx->n_threads = n_threads;
+    ctx->simd = detect_simd(flags);
+    const size_t n_tab = (size_t)SKL_MAX_BONES + 1u;
+    ctx->mats = alloc_table(n_tab * SKL_MAT_FLOATS);
+    ctx->dqs = alloc_table(n_tab * SKL_DQ_FLOATS);
+    ctx->scales = alloc_table(n_tab * SKL_MAT_FLOATS);
+    if (!ctx->mats || !ctx->dqs || !ctx->scales) {
+        free(ctx->mats);
+        free(ctx->dqs);
+        free(ctx->scales);
+        free(ctx);
+        return SKL_ERR_OUT_OF_MEMORY;
+    }
+    if (pthread_mutex_init(&ctx->call_lock, NULL) != 0) {
+        free(ctx->mats);
+        free(ctx->dqs);
+        free(ctx->scales);
+        free(ctx);
+        return SKL_ERR_THREADS;
+    }
+    int32_t rc = skl_pool_start(&ctx->pool, n_threads);
+    if (rc != SKL_OK) {
+        pthread_mutex_destroy(&ctx->call_lock);
+        free(ctx->mats);
+        free(ctx->dqs);
+        free(ctx->scales);
+        free(ctx);
+        return rc;
+    }
+    *out_ctx = ctx;
+    return SKL_OK;
+}
+
+SKL_API void skl_context_destroy(skl_context *ctx)
+{
+    if (!ctx) return;
+    skl_pool_stop(&ctx->pool);
+    pthread_mutex_destroy(&ctx->call_lock);
+    free(ctx->mats);
+    free(ctx->dqs);
+    free(ctx->scales);
+    free(ctx);
+}
+
+SKL_API uint32_t skl_context_threads(const skl_context *ctx)
+{
+    return ctx ? ctx->n_threads : 0;
+}
+
+SKL_API uint32_t skl_context_simd(const skl_context *ctx)
+{
+    return ctx ? ctx->simd : SKL_SIMD_SCALAR;
+}
+
+/* Do [a, a+na) and [b, b+nb) (in bytes) share a byte? */
+static int overlaps(const void *a, size_t na, const void *b, size_t nb)
+{
+    uintptr_t x = (uintptr_t)a, y = (uintptr_t)b;
+    return x < y + nb && y < x + na;
+}
+
+static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m,
+                             size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
+{
+    if (!bind || !m || !out_pos) return SKL_ERR_NULL_ARGUMENT;
+    if (method != SKL_METHOD_LBS && method != SKL_METHOD_DQS) return SKL_ERR_METHOD;
+    if (n_bones != bind->n_bones || n_vertices != bind->n_vertices) return SKL_ERR_INVALID_SIZE;
+    if (out_nrm && !bind->rest_nrm) return SKL_ERR_NO_NORMALS;
+    const size_t vbytes = 3 * n_vertices * sizeof(float), mbytes = 12 * n_bones * sizeof(float);
+    if (overlaps(out_pos, vbytes, m, mbytes) || (out_nrm && (overlaps(out_nrm, vbytes, m, mbytes) ||
+                                                             overlaps(out_nrm, vbytes, out_pos, vbytes))))
+        return SKL_ERR_INVALID_SIZE;
+    int32_t rc = skl_validate_matrices(m, n_bones);
+    if (rc != SKL_OK) return rc;
+
+    const int avx2 = ctx->simd == SKL_SIMD_AVX2;
+    const int nrm = out_nrm != NULL;
+    skl_kernel_fn fn;
+    if (method == SKL_METHOD_LBS) {
+        skl_pose_lbs(ctx->mats, m, n_bones);
+        fn = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
+    } else {
+        int scaled = 0;
+        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
+        if (rc != SKL_OK) return rc;
+        if (scaled) fn = nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar;
+        else fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
+    }
+    skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, out_pos, out_nrm};
+    skl_pool_run(&ctx->pool, fn, &args, bind->n_chunks);
+    return SKL_OK;
+}
+
+SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
+                           size_t n_bones, float *out_positions, float *out_normals, size_t n_vertices)
+{
+    if (!ctx) return SKL_ERR_NULL_ARGUMENT;
+    /* One call at a time: a second caller is told so instead of racing on the scratch tables. */
+    if (pthread_mutex_trylock(&ctx->call_lock) != 0) return SKL_ERR_BUSY;
+    int32_t rc = deform_locked(ctx, bind, method, bone_matrices, n_bones, out_positions, out_normals, n_vertices);
+    pthread_mutex_unlock(&ctx->call_lock);
+    return rc;
+}

@@ -1,0 +1,116 @@
+/* internal.h - shared between the library's translation units; nothing here is exported. */
+#ifndef SKINLAB_INTERNAL_H
+#define SKINLAB_INTERNAL_H
+
+#include "skinlab.h"
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Vertices a layout chunk holds; a chunk is padded to its largest influence count, and it is also the unit of work
+ * the threads share, so a vertex is computed by the same code whatever thread runs it. */
+#define SKL_CHUNK 64u
+/* Chunks one worker takes at a time (fewer atomic operations, still fine-grained load balancing). */
+#define SKL_CHUNKS_PER_TASK 8u
+/* Floats one bone takes in the expanded per-call tables (4 columns x 4 floats, or a padded dual quaternion). */
+#define SKL_MAT_FLOATS 16u
+#define SKL_DQ_FLOATS 8u
+/* Bounds on values derived per call for scaled DQS bones (scale matrix entries, dual parts): keeping them below
+ * these keeps every later product in a vertex finite (see pose.c). */
+#define SKL_MAX_SCALE_VALUE 1.0e16
+#define SKL_MAX_DUAL_VALUE 1.0e31
+
+struct skl_bind {
+    size_t n_vertices;
+    size_t n_bones;
+    size_t n_chunks;
+    size_t n_influences; /* kept influences (rest vertices count 0) */
+    size_t n_slots;      /* influence slots in the layout, padding included */
+    size_t memory_bytes;
+    float *rest_pos;     /* 3 * n_vertices + 4 (padding so a 16-byte load of the last vertex stays inside) */
+    float *rest_nrm;     /* unit or zero rest normals, same size, or NULL */
+    float *weights;      /* n_slots: per chunk, vertex-major, k_c slots a vertex, sorted by weight descending */
+    uint16_t *bones;     /* n_slots: bone indices; n_bones is the identity bone (vertices at rest) */
+    uint8_t *chunk_k;    /* n_chunks: slots a vertex in this chunk */
+    size_t *chunk_base;  /* n_chunks: first slot of the chunk */
+    double *rest;        /* n_bones x 12: bone rest matrices (3x4 row-major), or NULL = identity */
+    double *rest_inv;    /* n_bones x 12: their inverses, or NULL */
+};
+
+/* What one kernel call needs; the per-bone tables live in the context, computed for this pose. */
+typedef struct skl_kernel_args {
+    const struct skl_bind *bind;
+    const float *mats;   /* LBS: (n_bones+1) x 16, column layout c0 c1 c2 c3, 4th row 0 */
+    const float *dqs;    /* DQS: (n_bones+1) x 8, real (w x y z) then dual (w x y z) */
+    const float *scales; /* scaled DQS: (n_bones+1) x 16 column layout of each bone's scale matrix SC */
+    float *out_pos;
+    float *out_nrm; /* may be NULL */
+} skl_kernel_args;
+
+typedef void (*skl_kernel_fn)(const skl_kernel_args *args, size_t chunk_begin, size_t chunk_end);
+
+/* Worker pool: n_threads - 1 workers plus the calling thread. */
+typedef struct skl_pool {
+    uint32_t n_threads;
+    uint32_t n_workers; /* threads actually started */
+    pthread_t *threads;
+    pthread_mutex_t mutex;
+    pthread_cond_t work_cv;
+    pthread_cond_t done_cv;
+    uint64_t generation;
+    uint32_t pending;
+    int stop;
+    /* the current job */
+    skl_kernel_fn fn;
+    const skl_kernel_args *args;
+    size_t n_chunks;
+    atomic_size_t next_chunk;
+} skl_pool;
+
+struct skl_context {
+    uint32_t n_threads;
+    uint32_t simd;
+    pthread_mutex_t call_lock;
+    skl_pool pool;
+    float *mats;   /* (SKL_MAX_BONES + 1) x 16, aligned */
+    float *dqs;    /* (SKL_MAX_BONES + 1) x 8, aligned */
+    float *scales; /* (SKL_MAX_BONES + 1) x 16, aligned */
+};
+
+/* pool.c */
+int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads);
+void skl_pool_stop(skl_pool *pool);
+void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args, size_t n_chunks);
+
+/* pose.c: per-call bone tables. Return SKL_OK or an error (nothing written to the caller). */
+int32_t skl_validate_matrices(const float *m, size_t n_bones);
+void skl_pose_lbs(float *mats, const float *m, size_t n_bones);
+/* Fills dqs (and scales, for every bone) and sets *any_scaled when some bone needs the scale split. */
+int32_t skl_pose_dqs(float *dqs, float *scales, int *any_scaled, const float *m, const struct skl_bind *bind);
+
+/* kernels_scalar.c */
+void skl_lbs_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_lbs_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scaled_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scaled_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* kernels_avx2.c (only called when the CPU has AVX2 and FMA) */
+int skl_cpu_has_avx2(void);
+void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* Vertices in chunk c. */
+static inline size_t skl_chunk_vertices(const struct skl_bind *b, size_t c)
+{
+    size_t v0 = c * SKL_CHUNK;
+    size_t left = b->n_vertices - v0;
+    return left < SKL_CHUNK ? left : SKL_CHUNK;
+}
+
+#endif

@@ -1,0 +1,112 @@
+/* pool.c - the context's persistent worker pool. Workers sleep on a condition variable between calls; a call
+ * hands out chunk ranges through an atomic counter, and the calling thread works too. Which thread runs a chunk
+ * never changes how its vertices are computed, so results do not depend on the thread count. */
+#include "internal.h"
+
+#include <stdlib.h>
+
+/* Takes chunk ranges until none are left. */
+static void drain(skl_pool *pool)
+{
+    const size_t n = pool->n_chunks;
+    for (;;) {
+        size_t c0 = atomic_fetch_add_explicit(&pool->next_chunk, SKL_CHUNKS_PER_TASK, memory_order_relaxed);
+        if (c0 >= n) break;
+        size_t c1 = c0 + SKL_CHUNKS_PER_TASK < n ? c0 + SKL_CHUNKS_PER_TASK : n;
+        pool->fn(pool->args, c0, c1);
+    }
+}
+
+static void *worker_main(void *arg)
+{
+    skl_pool *pool = arg;
+    uint64_t seen = 0;
+    pthread_mutex_lock(&pool->mutex);
+    for (;;) {
+        while (!pool->stop && pool->generation == seen) pthread_cond_wait(&pool->work_cv, &pool->mutex);
+        if (pool->stop) break;
+        seen = pool->generation;
+        pthread_mutex_unlock(&pool->mutex);
+        drain(pool);
+        pthread_mutex_lock(&pool->mutex);
+        if (--pool->pending == 0) pthread_cond_signal(&pool->done_cv);
+    }
+    pthread_mutex_unlock(&pool->mutex);
+    return NULL;
+}
+
+int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads)
+{
+    pool->n_threads = n_threads;
+    pool->n_workers = 0;
+    pool->threads = NULL;
+    pool->generation = 0;
+    pool->pending = 0;
+    pool->stop = 0;
+    pool->fn = NULL;
+    pool->args = NULL;
+    pool->n_chunks = 0;
+    atomic_init(&pool->next_chunk, 0);
+    if (pthread_mutex_init(&pool->mutex, NULL) != 0) return SKL_ERR_THREADS;
+    if (pthread_cond_init(&pool->work_cv, NULL) != 0) {
+        pthread_mutex_destroy(&pool->mutex);
+        return SKL_ERR_THREADS;
+    }
+    if (pthread_cond_init(&pool->done_cv, NULL) != 0) {
+        pthread_cond_destroy(&pool->work_cv);
+        pthread_mutex_destroy(&pool->mutex);
+        return SKL_ERR_THREADS;
+    }
+    if (n_threads > 1) {
+        pool->threads = calloc(n_threads - 1, sizeof(pthread_t));
+        if (!pool->threads) {
+            skl_pool_stop(pool);
+            return SKL_ERR_OUT_OF_MEMORY;
+        }
+        for (uint32_t i = 0; i + 1 < n_threads; i++) {
+            if (pthread_create(&pool->threads[i], NULL, worker_main, pool) != 0) {
+                skl_pool_stop(pool);
+                return SKL_ERR_THREADS;
+            }
+            pool->n_workers++;
+        }
+    }
+    return SKL_OK;
+}
+
+void skl_pool_stop(skl_pool *pool)
+{
+    pthread_mutex_lock(&pool->mutex);
+    pool->stop = 1;
+    pthread_cond_broadcast(&pool->work_cv);
+    pthread_mutex_unlock(&pool->mutex);
+    for (uint32_t i = 0; i < pool->n_workers; i++) pthread_join(pool->threads[i], NULL);
+    free(pool->threads);
+    pool->threads = NULL;
+    pool->n_workers = 0;
+    pthread_cond_destroy(&pool->done_cv);
+    pthread_cond_destroy(&pool->work_cv);
+    pthread_mutex_destroy(&pool->mutex);
+}
+
+void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args, size_t n_chunks)
+{
+    /* Too little work to be worth waking anyone: the calling thread does it all (same per-vertex code). */
+    if (pool->n_workers == 0 || n_chunks <= SKL_CHUNKS_PER_TASK) {
+        fn(args, 0, n_chunks);
+        return;
+    }
+    pthread_mutex_lock(&pool->mutex);
+    pool->fn = fn;
+    pool->args = args;
+    pool->n_chunks = n_chunks;
+    atomic_store_explicit(&pool->next_chunk, 0, memory_order_relaxed);
+    pool->pending = pool->n_workers;
+    pool->generation++;
+    pthread_cond_broadcast(&pool->work_cv);
+    pthread_mutex_unlock(&pool->mutex);
+    drain(pool);
+    pthread_mutex_lock(&pool->mutex);
+    while (pool->pending > 0) pthread_cond_wait(&pool->done_cv, &pool->mutex);
+    pthread_mutex_unlock(&pool->mutex);
+}

@@ -1,0 +1,67 @@
+#!/bin/bash
+# tests/c/run.sh - the C library's checks.
+#   tests/c/run.sh              all: plain tests, ASan+UBSan tests, valgrind, a bounded libFuzzer run
+#   tests/c/run.sh plain|asan|valgrind
+#   tests/c/run.sh fuzz [SECONDS]   (default $SKINLAB_FUZZ_SECONDS, else 20)
+# Exits non-zero on any failure.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+OUT=build/tests
+mkdir -p "$OUT"
+
+# The closing line of a test run must read exactly "N passed, 0 failed".
+check_summary() {
+  local log=$1
+  if ! tail -n 1 "$log" | grep -Eqx '[0-9]+ passed, 0 failed'; then
+    echo "FAILED: $log does not end with 'N passed, 0 failed'" >&2
+    return 1
+  fi
+}
+
+run_plain() {
+  echo "== C tests (plain)"
+  make -s -C csrc -j2 lib test
+  build/tests/test_skinlab | tee "$OUT/plain.log"
+  check_summary "$OUT/plain.log"
+}
+
+run_asan() {
+  echo "== C tests (ASan + UBSan)"
+  make -s -C csrc -j2 test-asan
+  ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/test_skinlab_asan | tee "$OUT/asan.log"
+  check_summary "$OUT/asan.log"
+}
+
+run_valgrind() {
+  echo "== C tests (valgrind memcheck)"
+  make -s -C csrc -j2 lib test
+  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+    build/tests/test_skinlab | tee "$OUT/valgrind.log"
+  check_summary "$OUT/valgrind.log"
+}
+
+run_fuzz() {
+  local secs=${1:-${SKINLAB_FUZZ_SECONDS:-20}}
+  echo "== libFuzzer (${secs} s)"
+  make -s -C csrc -j2 fuzz
+  mkdir -p "$OUT/fuzz-corpus"
+  # Seeds: a few byte patterns so the first runs already reach bind and deform.
+  printf '\x20\x03\x06\x00\x03\x01\x02\x03\x04\x05\x06\x07\x08' > "$OUT/fuzz-corpus/seed-small"
+  printf '\x40\x05\x0e\x00%0300d' 0 | tr 0 '\021' > "$OUT/fuzz-corpus/seed-dqs"
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/fuzz_skinlab -max_total_time="$secs" -rss_limit_mb=2048 -print_final_stats=1 \
+    -artifact_prefix="$OUT/" "$OUT/fuzz-corpus" 2>&1 | tail -n 25
+  return "${PIPESTATUS[0]}"
+}
+
+case "${1:-all}" in
+  plain) run_plain ;;
+  asan) run_asan ;;
+  valgrind) run_valgrind ;;
+  fuzz) run_fuzz "${2:-}" ;;
+  all) run_plain; run_asan; run_valgrind; run_fuzz "${2:-}" ;;
+  *) echo "usage: tests/c/run.sh [all|plain|asan|valgrind|fuzz [SECONDS]]" >&2; exit 2 ;;
+esac
+echo "tests/c/run.sh ${1:-all}: OK"
