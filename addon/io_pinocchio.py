@@ -88,13 +88,20 @@ def _int(text, path, line, what):
 
 
 def _lines(path):
-    """(line number, stripped text) for every line; a file that is not UTF-8 text is an error, not a crash."""
+    """(line number, stripped text) for every line. A NUL byte means a binary file: an error, not a crash. Text
+    that is not UTF-8 (a Latin-1 comment, say) is read as Latin-1; a leading BOM is dropped."""
     try:
-        with open(path, "r", encoding="utf-8", errors="strict") as f:
-            for number, text in enumerate(f, 1):
+        with open(path, "rb") as f:
+            for number, raw in enumerate(f, 1):
+                if b"\0" in raw:
+                    raise PinocchioError(path, number, "not a text file (it holds NUL bytes)")
+                try:
+                    text = raw.decode("utf-8")
+                except UnicodeDecodeError:
+                    text = raw.decode("latin-1")
+                if number == 1:
+                    text = text.lstrip("\ufeff")
                 yield number, text.strip()
-    except UnicodeDecodeError as e:
-        raise PinocchioError(path, None, "not a text file (%s)" % e.reason) from None
     except OSError as e:
         raise PinocchioError(path, None, "cannot read it (%s)" % (e.strerror or e)) from None
 
@@ -316,10 +323,18 @@ def build(rig, name, convert_axes=True, collection=None):
         bone_groups = [mesh_obj.vertex_groups.new(name=n) for n in rig.bone_names]
         if [g.name for g in bone_groups] != rig.bone_names or set(arm_data.bones.keys()) != set(rig.bone_names):
             raise SkinlabError("vertex group names do not match the bone names")
-        for v, row in enumerate(rig.weights):
-            for b, w in enumerate(row):
-                if w > 0.0:
-                    bone_groups[b].add([v], w, 'REPLACE')
+        # Vertex groups have no bulk API: one add() a weight, the slow part of a large import.
+        wm = bpy.context.window_manager
+        wm.progress_begin(0, len(rig.weights))
+        try:
+            for v, row in enumerate(rig.weights):
+                for b, w in enumerate(row):
+                    if w > 0.0:
+                        bone_groups[b].add([v], w, 'REPLACE')
+                if v % 4096 == 0:
+                    wm.progress_update(v)
+        finally:
+            wm.progress_end()
 
         mod = mesh_obj.modifiers.new("Armature", 'ARMATURE')
         mod.object = arm_obj

@@ -238,7 +238,21 @@ def test_binary_file():
     path = write_rig("binary")
     with open(os.path.join(os.path.dirname(path), "skeleton.out"), "wb") as f:
         f.write(b"\xff\xfe\x00\x81garbage")
-    expect_error(path, "skeleton.out", None, ["not a text file"])
+    expect_error(path, "skeleton.out", 1, ["not a text file"])
+
+
+def test_bom_and_latin1_comment():
+    obj = ["\ufeff" + OBJ_TEXT[1]] + ["# caf\xe9 au lait\n"] + OBJ_TEXT[2:]  # drop the first comment line
+    path = write_rig("bom", obj=obj)
+    with open(path, "w", encoding="latin-1") as f:
+        f.write(obj[0].replace("\ufeff", ""))
+        f.writelines(obj[1:])
+    with open(path, "rb") as f:
+        data = f.read()
+    with open(path, "wb") as f:
+        f.write(b"\xef\xbb\xbf" + data)
+    rig = pin.read_rig(path)
+    assert len(rig.vertices) == 2338
 
 
 def main():
