@@ -270,7 +270,8 @@ def read_rig(obj_path, skeleton_path=None, attachment_path=None):
     if unweighted:
         rig.warnings.append("%d vertices have no weight at all and will not move" % unweighted)
     if off:
-        rig.warnings.append("%d weight rows sum far from 1 (from %.4g to %.4g); renormalised them" % (off, lo, hi))
+        rig.warnings.append("%d weight rows sum far from 1 (row sums from %.4g to %.4g); renormalised them"
+                            % (off, lo, hi))
 
     names = HUMAN_JOINT_NAMES if len(rig.joints) == len(HUMAN_JOINT_NAMES) else None
     rig.bone_names = [names[b + 1] if names else "bone_%02d" % b for b in range(rig.bone_count)]
@@ -450,7 +451,7 @@ if bpy is not None:
             return {'FINISHED'}
 
     def _menu_import(self, context):
-        self.layout.operator(SKINLAB_OT_import_pinocchio.bl_idname, text="Pinocchio Rig (.obj + .out)")
+        self.layout.operator(SKINLAB_OT_import_pinocchio.bl_idname, text="Pinocchio Rig (.obj)")
 
 
 def register():
