@@ -80,7 +80,11 @@ def to_mesh_space(mesh_obj, arm_obj):
 
 
 def bone_rest_matrices(mesh_obj, arm_obj, bone_names):
-    """Each bone's rest matrix, bone space to mesh space, 3x4 row-major: array('f') of 12 a bone."""
+    """Each bone's rest frame, bone space to mesh space, 3x4 row-major: array('f') of 12 a bone.
+
+    The axes are scaled to unit length: Blender splits a bone's scale in armature space, where the rest frame is
+    orthonormal; a scaled object transform must not read as bone scale. The frame's directions and origin are what
+    the split needs, and they are the same."""
     a, _ = to_mesh_space(mesh_obj, arm_obj)
     bones = arm_obj.data.bones
     flat = []
@@ -88,7 +92,13 @@ def bone_rest_matrices(mesh_obj, arm_obj, bone_names):
         bone = bones.get(name)
         if bone is None:
             raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
-        _put34(a @ bone.matrix_local, flat)
+        m = a @ bone.matrix_local
+        for j in range(3):
+            length = (m[0][j] ** 2 + m[1][j] ** 2 + m[2][j] ** 2) ** 0.5
+            if length > 0.0:
+                for i in range(3):
+                    m[i][j] /= length
+        _put34(m, flat)
     return array('f', flat)
 
 

@@ -149,8 +149,8 @@ class ErrorTest(unittest.TestCase):
         last = rig.evaluated(self.obj)
         self.arm.pose.bones["upper"].rotation_quaternion = (float('nan'),) * 4
         bpy.context.view_layer.update()
-        self.assertStatusError("finite")
-        with self.assertRaisesRegex(SkinlabError, "finite"):
+        self.assertStatusError("NaN")
+        with self.assertRaisesRegex(SkinlabError, "NaN"):
             skinlab.deform(self.obj)
         self.assertEqual(rig.evaluated(self.obj), last)  # nothing written
         self.arm.pose.bones["upper"].rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
