@@ -1,0 +1,117 @@
+/* fuzz_skinlab.c - libFuzzer target: decodes the input bytes into a skin, options, a pose and a method, then
+ * binds and deforms. Aborts if an SKL_OK result holds a non-finite value, or if a failed call wrote output. */
+#include "skinlab.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct reader {
+    const uint8_t *p;
+    size_t n;
+} reader;
+
+static uint8_t u8(reader *r)
+{
+    if (r->n == 0) return 0;
+    r->n--;
+    return *r->p++;
+}
+
+/* A float: raw bits (NaN, inf, huge, denormal all reachable) or a small "nice" value, as the mode byte says. */
+static float f32(reader *r, uint8_t mode)
+{
+    if (mode & 1) {
+        uint32_t bits = 0;
+        for (int i = 0; i < 4; i++) bits = bits << 8 | u8(r);
+        float f;
+        memcpy(&f, &bits, sizeof f);
+        return f;
+    }
+    int8_t b = (int8_t)u8(r);
+    return (float)b / 32.0f;
+}
+
+static skl_context *g_ctx[2];
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if (!g_ctx[0]) {
+        if (skl_context_create(1, SKL_CONTEXT_FORCE_SCALAR, &g_ctx[0]) != SKL_OK) abort();
+        if (skl_context_create(3, 0, &g_ctx[1]) != SKL_OK) abort();
+    }
+    reader r = {data, size};
+    const size_t n = 1 + u8(&r) % 200u, n_bones = 1 + u8(&r) % 9u;
+    const uint8_t flags = u8(&r), mode = u8(&r);
+    const int method = (flags & 2) ? SKL_METHOD_DQS : SKL_METHOD_LBS;
+    const int with_normals = (flags & 4) != 0, with_rest = (flags & 8) != 0, ctx_i = (flags >> 4) & 1;
+
+    float *pos = malloc(3 * n * sizeof(float)), *nrm = malloc(3 * n * sizeof(float));
+    uint32_t *off = malloc((n + 1) * sizeof(uint32_t));
+    uint32_t *bone = malloc(8 * n * sizeof(uint32_t));
+    float *w = malloc(8 * n * sizeof(float)), *rest = malloc(12 * n_bones * sizeof(float));
+    float *mats = malloc(12 * n_bones * sizeof(float));
+    float *op = malloc(3 * n * sizeof(float)), *on = malloc(3 * n * sizeof(float));
+    if (!pos || !nrm || !off || !bone || !w || !rest || !mats || !op || !on) abort();
+
+    for (size_t i = 0; i < 3 * n; i++) pos[i] = f32(&r, (uint8_t)(mode >> 1));
+    for (size_t i = 0; i < 3 * n; i++) nrm[i] = f32(&r, (uint8_t)(mode >> 2));
+    uint32_t k = 0;
+    off[0] = 0;
+    for (size_t v = 0; v < n; v++) {
+        uint8_t c = u8(&r);
+        uint32_t cnt = c % 9u;
+        for (uint32_t j = 0; j < cnt; j++) {
+            uint8_t bi = u8(&r);
+            bone[k] = (mode & 0x80) ? bi : bi % (uint32_t)n_bones; /* out-of-range indices now and then */
+            w[k] = f32(&r, (uint8_t)(mode >> 3));
+            if (!(mode & 0x40) && !(w[k] >= 0.0f)) w[k] = -w[k]; /* mostly valid weights */
+            k++;
+        }
+        off[v + 1] = (c & 0x80 && (mode & 0x20)) ? k - (k > 0) : k; /* now and then a decreasing offset */
+    }
+    for (size_t i = 0; i < 12 * n_bones; i++) rest[i] = f32(&r, (uint8_t)(mode >> 4));
+    for (size_t i = 0; i < 12 * n_bones; i++) mats[i] = f32(&r, (uint8_t)(mode >> 5));
+    if (!(mode & 0x10))
+        for (size_t i = 0; i < n_bones; i++) { /* keep rest matrices invertible most of the time */
+            rest[12 * i] += 2.0f;
+            rest[12 * i + 5] += 2.0f;
+            rest[12 * i + 10] += 2.0f;
+        }
+
+    skl_bind_options opt;
+    memset(&opt, 0, sizeof opt);
+    opt.max_influences = u8(&r) % 6u;
+    opt.bone_rest = with_rest ? rest : NULL;
+    skl_bind *b = NULL;
+    int32_t rc = skl_bind_create(n, pos, nrm, off, bone, w, n_bones, &opt, &b);
+    if ((rc == SKL_OK) != (b != NULL)) abort();
+    if (rc == SKL_OK) {
+        memset(op, 0x5A, 3 * n * sizeof(float));
+        memset(on, 0x5A, 3 * n * sizeof(float));
+        rc = skl_deform(g_ctx[ctx_i], b, method, mats, n_bones, op, with_normals ? on : NULL, n);
+        if (rc == SKL_OK) {
+            for (size_t i = 0; i < 3 * n; i++) {
+                if (!isfinite(op[i])) abort();
+                if (with_normals && !isfinite(on[i])) abort();
+                if (with_normals && fabsf(on[i]) > 1.0001f) abort();
+            }
+        } else {
+            const uint8_t *c = (const uint8_t *)op;
+            for (size_t i = 0; i < 3 * n * sizeof(float); i++)
+                if (c[i] != 0x5A) abort();
+        }
+        skl_bind_destroy(b);
+    }
+    free(pos);
+    free(nrm);
+    free(off);
+    free(bone);
+    free(w);
+    free(rest);
+    free(mats);
+    free(op);
+    free(on);
+    return 0;
+}
