@@ -3,13 +3,16 @@
     blender -b --factory-startup --python-exit-code 1 --python tools/turntable.py -- \
         --input FILE|arm --methods lbs,dqs[,armature][,heat] --out DIR [--action NAME] [--frame N] [--pose P]
         [--frames START:END] [--orbit-frames N] [--engine workbench|eevee|cycles] [--resolution WxH]
-        [--closeup BONE|auto] [--azimuth DEG] [--backend auto|skinlab|armature] [--fps N] [--no-video]
+        [--closeup BONE|auto] [--bend DEG] [--twist DEG] [--sweep bend|twist] [--azimuth DEG]
+        [--backend auto|skinlab|armature] [--fps N] [--no-video]
 
 Each column is rendered alone from the same orbiting camera with its label, and the tiles are joined into
 DIR/frames/frame_NNNN.png (orbit frame N, 1-based). --frames renders only part of the orbit (a farm job);
 the call that finds every orbit frame present writes DIR/contact_sheet.png and DIR/turntable.mp4.
 --closeup frames a joint (the elbow with 'auto') instead of the whole character, one frame unless
 --orbit-frames says otherwise. 'heat' is a column: the DQS result coloured by its distance to LBS.
+--bend/--twist pose the --closeup joint (default the elbow) from rest; --sweep animates that joint from 0 to
+the angle over the frames with the camera still (DIR/sweep.mp4) instead of orbiting.
 --pose is 'bone=rx,ry,rz;...' in degrees (bone-local XYZ Euler) or, for the arm, rest|bend120|twist180|bend90twist90.
 """
 import argparse
@@ -42,6 +45,8 @@ def parse_args(argv):
     p.add_argument('--closeup', help='frame this bone\'s joint (its head) instead of the whole character; auto = elbow')
     p.add_argument('--bend', type=float, help='bend the --closeup joint (or the elbow) by this many degrees')
     p.add_argument('--twist', type=float, help='twist the --closeup joint (or the elbow) by this many degrees')
+    p.add_argument('--sweep', choices=('bend', 'twist'),
+                   help='instead of orbiting, animate the joint from 0 to the --bend / --twist angle (fixed camera)')
     p.add_argument('--azimuth', type=float, help='start azimuth in degrees (default -90: camera at -Y; a bent close-up: side on)')
     p.add_argument('--elevation', type=float, default=12.0)
     p.add_argument('--backend', default='auto', choices=('auto', 'skinlab', 'armature'))
@@ -61,8 +66,10 @@ def parse_args(argv):
     bad = [k for k in a.keys if k not in methods.KEYS + ('heat',)]
     if bad:
         p.error('unknown method(s) %s; choose from %s, heat' % (', '.join(bad), ', '.join(methods.KEYS)))
+    if a.sweep and getattr(a, a.sweep) is None:
+        p.error('--sweep %s needs --%s DEGREES (the end angle)' % (a.sweep, a.sweep))
     if a.orbit_frames is None:
-        a.orbit_frames = 1 if a.closeup else 36
+        a.orbit_frames = 24 if a.sweep else (1 if a.closeup else 36)
     if a.orbit_frames < 1:
         p.error('--orbit-frames must be >= 1')
     a.first, a.last = 1, a.orbit_frames
@@ -99,6 +106,7 @@ def pose_character(a, rig):
             raise load.InputError('no elbow found for --bend/--twist: name the bone with --closeup BONE')
         if rig.animation_data:
             rig.animation_data.action = None
+        a.joint = bone
         hinge = load.bend_twist(rig, bone, a.bend or 0.0, a.twist or 0.0)
         if a.azimuth is None and a.bend:
             a.azimuth = math.degrees(math.atan2(hinge.y, hinge.x)) if abs(hinge.z) < 0.95 else -90.0
@@ -109,6 +117,15 @@ def pose_character(a, rig):
             rig.animation_data.action = None
         load.apply_pose(rig, {k: v for k, v in pose.items() if isinstance(v, tuple)})
     return pose
+
+
+def set_sweep(a, rig, i):
+    """Pose sweep frame i (1-based): the --bend or --twist angle times (i - 1) / (frames - 1). Returns the angle."""
+    u = (i - 1) / max(1, a.orbit_frames - 1)
+    bend = (a.bend or 0.0) * (u if a.sweep == 'bend' else 1.0)
+    twist = (a.twist or 0.0) * (u if a.sweep == 'twist' else 1.0)
+    load.bend_twist(rig, a.joint, bend, twist)
+    return bend if a.sweep == 'bend' else twist
 
 
 def attribution(path):
@@ -128,28 +145,36 @@ def attribution(path):
             + ''.join(head) + '|---|---|---|---|---|\n' + ''.join(rows))
 
 
-def heat_column(cols, meshes, rig, scene, backend):
-    """A DQS copy coloured by |LBS - DQS| per vertex; returns (column, largest distance)."""
-    src = next((c for c in cols if c.key == 'dqs'), None)
+def heat_column(meshes, rig, scene, backend):
+    """A DQS copy to be coloured by |LBS - DQS| per vertex (paint_heat colours it)."""
     col = methods.columns_for(['dqs'], backend)[0]
-    col.key, col.label = 'heat', 'heat |LBS-DQS|'
+    col.key = 'heat'
     methods.make_column(col, meshes, rig, scene)
+    return col
+
+
+def heat_distances(col):
+    """Per copy, the per-vertex |LBS - DQS| in world units at the current pose."""
     dg = bpy.context.evaluated_depsgraph_get()
-    dmax = 0.0
-    dists = []
+    out = []
     for ob in col.objects:
         d = measure.distances(methods.local_positions(ob, col, dg, 'LBS'), methods.local_positions(ob, col, dg, 'DQS'))
         s = ob.matrix_world.to_scale()
-        d = [x * max(abs(s.x), abs(s.y), abs(s.z)) for x in d]  # in world units
-        dists.append(d)
-        dmax = max(dmax, max(d) if d else 0.0)
+        k = max(abs(s.x), abs(s.y), abs(s.z))
+        out.append([x * k for x in d])
+    return out
+
+
+def paint_heat(col, scale=None):
+    """Colour the heat copies (scale: the distance shown red; default the largest now). Returns the largest."""
+    from comparison import compat
+    dists = heat_distances(col)
+    dmax = max((max(d) for d in dists if d), default=0.0)
     for ob, d in zip(col.objects, dists):
-        from comparison import compat
         attr = compat.new_color_attribute(ob.data, stage.HEAT_ATTR)
-        attr.data.foreach_set('color', measure.heat_colors(d, dmax))
+        attr.data.foreach_set('color', measure.heat_colors(d, scale if scale else dmax))
     col.label = 'heat: max %.3g' % dmax
-    del src
-    return col, dmax
+    return dmax
 
 
 def main(argv):
@@ -165,10 +190,11 @@ def main(argv):
     cols = methods.columns_for(keys, a.backend)
     for c in cols:
         methods.make_column(c, meshes, rig, scene)
-    heat_max = None
+    heat_max = heat_col = None
     if 'heat' in a.keys:
-        hc, heat_max = heat_column(cols, meshes, rig, scene, a.backend)
-        cols.insert(a.keys.index('heat'), hc)
+        heat_col = heat_column(meshes, rig, scene, a.backend)
+        heat_max = paint_heat(heat_col)  # at the (end) pose: a sweep keeps this scale
+        cols.insert(a.keys.index('heat'), heat_col)
     for ob in meshes:
         ob.hide_render = True
         ob.hide_viewport = True
@@ -178,9 +204,6 @@ def main(argv):
             stage.shade_heat(c.objects)
         else:
             stage.shade_grey(c.objects)
-    if 'heat' in a.keys and a.engine == 'workbench':
-        pass  # Workbench shows the heat colours through the per-render colour mode below
-
     # Frame what every column shows, in world space, at this pose.
     dg = bpy.context.evaluated_depsgraph_get()
     joint = None
@@ -205,6 +228,12 @@ def main(argv):
         for c in cols:
             for ob in c.objects:
                 pts.extend(methods.to_world(ob, methods.local_positions(ob, c, dg))[::7])
+        if a.sweep:
+            set_sweep(a, rig, 1)  # frame what the sweep's first pose covers too
+            dg = bpy.context.evaluated_depsgraph_get()
+            for c in cols:
+                for ob in c.objects:
+                    pts.extend(methods.to_world(ob, methods.local_positions(ob, c, dg))[::7])
         center, radius, half_height = stage.cylinder_bounds(pts)
     if a.engine != 'workbench':
         stage.add_lights(scene, center, radius)
@@ -221,12 +250,18 @@ def main(argv):
     todo = range(a.first, a.last + 1)
     for n, i in enumerate(todo, 1):
         ts = time.perf_counter()
-        az = cam.orbit(i - 1, a.orbit_frames, a.azimuth)
+        if a.sweep:
+            az = cam.orbit(0, 1, a.azimuth)
+            angle = set_sweep(a, rig, i)
+            if heat_col is not None:
+                paint_heat(heat_col, heat_max)
+        else:
+            az = cam.orbit(i - 1, a.orbit_frames, a.azimuth)
         tiles = []
         for c in cols:
             for other in cols:
                 other.collection.hide_render = other is not c
-            cam.set_label(c.label)
+            cam.set_label(c.label + ('  %s %.0f' % (a.sweep, angle) if a.sweep else ''))
             if a.engine == 'workbench':
                 scene.display.shading.color_type = 'VERTEX' if c.key == 'heat' else 'OBJECT'
             path = os.path.join(tiles_dir, '%s_%04d.png' % (c.key, i))
@@ -235,8 +270,9 @@ def main(argv):
             tiles.append(images.load(path))
         out = os.path.join(frames_dir, 'frame_%04d.png' % i)
         images.save(out, *images.hstack(tiles))
-        print('frame %d/%d (orbit %d of %d, azimuth %.0f deg) %.2fs -> %s'
-              % (n, len(todo), i, a.orbit_frames, az, time.perf_counter() - ts, out))
+        where = ('%s %.0f deg' % (a.sweep, angle)) if a.sweep else ('azimuth %.0f deg' % az)
+        print('frame %d/%d (%s %d of %d, %s) %.2fs -> %s'
+              % (n, len(todo), 'sweep' if a.sweep else 'orbit', i, a.orbit_frames, where, time.perf_counter() - ts, out))
         sys.stdout.flush()
 
     all_frames = [os.path.join(frames_dir, 'frame_%04d.png' % i) for i in range(1, a.orbit_frames + 1)]
@@ -248,7 +284,7 @@ def main(argv):
         sheet = images.contact_sheet(all_frames[::step][:12], os.path.join(a.out, 'contact_sheet.png'), cols=sheet_cols)
         print('contact sheet -> %s' % sheet)
         if len(all_frames) > 1:
-            vid = images.video(all_frames, os.path.join(a.out, 'turntable.mp4'), a.fps)
+            vid = images.video(all_frames, os.path.join(a.out, 'sweep.mp4' if a.sweep else 'turntable.mp4'), a.fps)
             print('video -> %s' % vid)
     elif not a.no_video:
         print('contact sheet and video wait for all %d orbit frames (%d present)' % (len(all_frames), len(written)))

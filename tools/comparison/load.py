@@ -119,7 +119,7 @@ def apply_pose(rig, pose, keep_others=True):
 def find_elbow(rig):
     """A forearm bone: by name (forearm, lowerarm, elbow), else the highest middle bone of a three-bone limb."""
     hint = rig.get('comparison_elbow')
-    if hint in rig.data.bones:
+    if isinstance(hint, str) and hint in rig.data.bones:
         return hint
     names = [b.name for b in rig.data.bones]
     for pat in ('forearm', 'lowerarm', 'lower_arm', 'elbow'):
