@@ -260,6 +260,12 @@ class BakeOperatorAndErrors(unittest.TestCase):
         finally:
             sub.show_viewport = True
         self.assertLess(max_diff(got, want), 1e-5)
+        # A re-bake reuses the one Mesh Cache modifier and rewrites the file.
+        result = bpy.ops.skinlab.bake_pc2(filepath=path, use_scene_range=True, relative_path=False)
+        self.assertEqual(result, {'FINISHED'})
+        self.assertEqual([m.type for m in self.obj.modifiers].count('MESH_CACHE'), 1)
+        self.assertEqual(bake.read_pc2_header(path)["samples"], FRAMES[1] - FRAMES[0] + 1)
+        self.assertEqual(bake.find_bake_modifier(self.obj).frame_start, FRAMES[0])
         # Back to live skinning.
         self.assertEqual(bpy.ops.skinlab.unbake(), {'FINISHED'})
         self.assertIsNone(bake.find_bake_modifier(self.obj))
