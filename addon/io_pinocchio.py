@@ -17,7 +17,7 @@ from .native import SkinlabError
 
 try:
     import bpy
-    from bpy.props import BoolProperty, StringProperty
+    from bpy.props import BoolProperty, EnumProperty, StringProperty
     from bpy_extras.io_utils import ImportHelper
 except ImportError:  # a plain python3 (tests/python) uses only the parser
     bpy = None
@@ -429,6 +429,14 @@ if bpy is not None:
             description="Turn Pinocchio's Y-up frame into Blender's Z-up (mesh and skeleton alike)",
             default=True,
         )
+        skinning: EnumProperty(
+            name="Skinning",
+            items=(("ARMATURE", "Armature Modifier", "Blender's own Armature modifier only"),
+                   ("LBS", "Skinlab Linear Blend", "Add Skinlab with Linear Blend Skinning"),
+                   ("DQS", "Skinlab Dual Quaternion", "Add Skinlab with Dual Quaternion Skinning")),
+            default='ARMATURE',
+            description="What deforms the imported mesh (the Armature modifier is made either way)",
+        )
 
         def execute(self, context):
             try:
@@ -441,6 +449,12 @@ if bpy is not None:
                 return {'CANCELLED'}
             for w in load.last_warnings:
                 self.report({'WARNING'}, w)
+            if self.skinning != 'ARMATURE':
+                from . import api  # needs the library: only when asked for
+                try:
+                    api.add(mesh_obj, method=self.skinning, armature=arm_obj)
+                except SkinlabError as e:  # the rig is still usable with the Armature modifier
+                    self.report({'WARNING'}, "Imported, but Skinlab could not be added: %s" % e)
             for o in context.view_layer.objects:
                 o.select_set(False)
             mesh_obj.select_set(True)

@@ -285,6 +285,14 @@ class LoadApi(unittest.TestCase):
         self.assertEqual(len(mesh_obj.data.vertices), 2338)
         self.assertEqual(len(mesh_obj.parent.data.bones), 17)
 
+    def test_operator_can_add_skinlab(self):
+        self.assertEqual(bpy.ops.skinlab.import_pinocchio(filepath=OBJ, skinning='DQS'), {'FINISHED'})
+        mesh_obj = bpy.data.objects["cesiumman_pinocchio_frame"]
+        self.assertTrue(skinlab.status(mesh_obj)["active"])
+        self.assertEqual(mesh_obj.skinlab.method, 'DQS')
+        self.assertEqual(len(skinlab.deform(mesh_obj)), 3 * 2338)
+        skinlab.remove(mesh_obj)
+
     def test_hidden_active_collection(self):
         coll = bpy.data.collections.new("Hidden")
         bpy.context.scene.collection.children.link(coll)
