@@ -25,6 +25,7 @@ _MODULE_NAMES = (
     "ui",
     "handlers",
     "io_pinocchio", "bake",
+    "turntable",
 )
 
 _modules = []
