@@ -143,6 +143,30 @@ class ArmNumbers(unittest.TestCase):
         self.assertLess(abs(dqs), 0.01)
 
 
+class FarmSplit(unittest.TestCase):
+    """--frames START:END renders part of the orbit; the call that completes it writes the sheet and video."""
+
+    def test_split(self):
+        out = os.path.join(common.SCRATCH, 'turntable_split')
+        if os.path.isdir(out):
+            shutil.rmtree(out)
+        common.enable_addon()
+        args = ['--input', 'arm', '--methods', 'lbs,dqs', '--out', out, '--orbit-frames', '3', '--resolution', '32x24']
+        turntable.main(args + ['--frames', '2:3'])
+        self.assertEqual(sorted(os.listdir(os.path.join(out, 'frames'))), ['frame_0002.png', 'frame_0003.png'])
+        self.assertFalse(os.path.exists(os.path.join(out, 'contact_sheet.png')))
+        self.assertFalse(os.path.exists(os.path.join(out, 'turntable.mp4')))
+        turntable.main(args + ['--frames', '1:1'])
+        self.assertTrue(os.path.isfile(os.path.join(out, 'contact_sheet.png')))
+        self.assertTrue(os.path.isfile(os.path.join(out, 'turntable.mp4')))
+        # The two jobs saw the same orbit: frame 2 of a whole run equals frame 2 of the split one.
+        whole = os.path.join(common.SCRATCH, 'turntable_whole')
+        turntable.main(args[:5] + [whole] + args[6:] + ['--no-video'])
+        _, _, a = images.load(os.path.join(out, 'frames', 'frame_0002.png'))
+        _, _, b = images.load(os.path.join(whole, 'frames', 'frame_0002.png'))
+        self.assertLess(max(abs(x - y) for x, y in zip(a, b)), 1.5 / 255)
+
+
 class BadInput(unittest.TestCase):
     def test_messages(self):
         with self.assertRaises(load.InputError):
