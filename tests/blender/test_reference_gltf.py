@@ -6,7 +6,8 @@ For each character, clip and frame, in one scene:
                   skinlab.deform(obj, method=...), which returns the same positions without touching the scene.
 Pass: LBS within 1e-5 and DQS within 1e-4 of the rest mesh's bounding-box diagonal (mesh-local positions).
 The importer parents each mesh to its armature under a rotated empty (Y-up to Z-up); a second pass per character
-moves, turns and scales the objects and unparents the mesh, so the object transforms must be folded in right.
+moves, turns and scales the objects and unparents the mesh, so the object transforms must be folded in right; a
+third and fourth (CesiumMan, Fox) give the mesh, or the armature, a non-uniform object scale.
 These rigs have no bone scale, so every Blender version must agree.
 """
 import os
@@ -44,6 +45,23 @@ def move_objects(meshes, arm):
     bpy.context.view_layer.update()
 
 
+def skew_objects(meshes, arm, which):
+    """Non-uniform object scale on the meshes or on the armature (meshes unparented so it does not cancel):
+    Blender blends Preserve Volume in armature space, where the bone matrices stay rigid."""
+    for m in meshes:
+        mw = m.matrix_world.copy()
+        m.parent = None
+        m.matrix_world = mw
+        if which == "mesh":
+            m.matrix_world = mw @ Matrix.Diagonal((1.0, 1.4, 0.8, 1.0))
+    if which == "armature":
+        top = arm
+        while top.parent is not None:
+            top = top.parent
+        top.matrix_world = Matrix.Diagonal((1.3, 1.0, 0.7, 1.0)) @ top.matrix_world
+    bpy.context.view_layer.update()
+
+
 class GltfReference(unittest.TestCase):
     maxDiff = None
 
@@ -52,10 +70,12 @@ class GltfReference(unittest.TestCase):
         global skinlab
         skinlab = common.enable_addon()
 
-    def check_character(self, filename, moved):
+    def check_character(self, filename, variant):
         meshes, arm = ref.import_gltf(filename)
-        if moved:
+        if variant == "moved":
             move_objects(meshes, arm)
+        elif variant is not None:
+            skew_objects(meshes, arm, variant)
         clips = ref.clips(arm)
         self.assertTrue(clips, "%s: no animation clips" % filename)
         report, over = [], []
@@ -73,7 +93,8 @@ class GltfReference(unittest.TestCase):
                     self.assertGreater(ref.max_distance(here, pos)[0], 0.0, "clips %s and %s give the same pose"
                                        % (other, action.name))
                 seen.append((action.name, here))
-                label = "%s%s %s %s" % ("moved " if moved else "", filename, obj.name[:10], ref.clip_name(action))
+                label = "%s%s %s %s" % (variant + " " if variant else "", filename, obj.name[:10],
+                                         ref.clip_name(action))
                 r, o = ref.compare_frames(skinlab, obj, arm, frames, METHODS, label)
                 report += r
                 over += o
@@ -81,16 +102,21 @@ class GltfReference(unittest.TestCase):
         self.assertEqual(over, [], "over tolerance:\n" + "\n".join(over))
 
 
-def _make(filename, moved):
+def _make(filename, variant):
     def test(self):
-        self.check_character(filename, moved)
+        self.check_character(filename, variant)
     return test
 
 
 for _f in ref.CHARACTERS:
     _n = os.path.splitext(_f)[0].lower()
-    setattr(GltfReference, "test_%s" % _n, _make(_f, False))
-    setattr(GltfReference, "test_%s_moved" % _n, _make(_f, True))
+    setattr(GltfReference, "test_%s" % _n, _make(_f, None))
+    setattr(GltfReference, "test_%s_moved" % _n, _make(_f, "moved"))
+# Non-uniform object scale: two characters are enough to show it is handled.
+for _f in ("CesiumMan.glb", "Fox.glb"):
+    _n = os.path.splitext(_f)[0].lower()
+    setattr(GltfReference, "test_%s_skewed_mesh" % _n, _make(_f, "mesh"))
+    setattr(GltfReference, "test_%s_skewed_armature" % _n, _make(_f, "armature"))
 
 if __name__ == "__main__":
     common.main()
