@@ -72,7 +72,7 @@ def pose(obj, depsgraph, arm=None):
     except (RuntimeError, ReferenceError) as ex:
         raise SkinlabError("cannot evaluate '%s' / '%s': %s" % (obj.name, arm.name, ex)) from None
     entry = bindcache.ensure(obj, arm, mesh_eval, arm_eval)
-    return entry, gather.pose_matrices(mesh_eval, arm_eval, entry.bone_names)
+    return entry, gather.pose_matrices(mesh_eval, arm_eval, entry.bone_names, entry.rest_inv)
 
 
 def add(obj, method='DQS', armature=None):

@@ -22,6 +22,9 @@ class Entry:
         self.bone_names = []
         self.rest = self.offsets = self.bones = self.weights = None
         self.bone_rest = None
+        self.rest_inv = None  # inv(bone.matrix_local) a bone, armature space
+        self.rest_dirty = True  # the armature's rest may have changed (edited, undo, reload)
+        self.placement = None  # armature space to mesh space, as a tuple, when bone_rest was made
         self.bind = None
         self.out = None
         self.needs_check = False
@@ -79,6 +82,7 @@ def mark_all_check():
     """After undo, redo or loading a file: re-read weights before the next deform (cheap when nothing changed)."""
     for e in _entries.values():
         e.needs_check = True
+        e.rest_dirty = True
         e.last_matrices = None
 
 
@@ -154,7 +158,17 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
     elif e.needs_check:
         rebuild = _read(e, obj, arm)
     e.needs_check = False
-    bone_rest = gather.bone_rest_matrices(mesh_eval_obj or obj, arm_eval or arm, e.bone_names)
+    src_mesh, src_arm = mesh_eval_obj or obj, arm_eval or arm
+    if rebuild or e.rest_dirty or e.rest_inv is None or arm.mode == 'EDIT':
+        e.rest_inv = gather.rest_inverses(src_arm, e.bone_names)
+        e.placement = None
+        e.rest_dirty = False
+    a, _ = gather.to_mesh_space(src_mesh, src_arm)
+    placement = tuple(a[0]) + tuple(a[1]) + tuple(a[2])
+    bone_rest = e.bone_rest
+    if placement != e.placement:
+        bone_rest = gather.bone_rest_matrices(a, src_arm, e.bone_names)
+        e.placement = placement
     if rebuild or e.bind is None or bone_rest != e.bone_rest:
         e.free()
         e.last_matrices = None

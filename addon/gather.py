@@ -79,13 +79,25 @@ def to_mesh_space(mesh_obj, arm_obj):
     return a, a.inverted_safe()
 
 
-def bone_rest_matrices(mesh_obj, arm_obj, bone_names):
-    """Each bone's rest frame, bone space to mesh space, 3x4 row-major: array('f') of 12 a bone.
+def rest_inverses(arm_obj, bone_names):
+    """inv(bone.matrix_local) for each bone (armature space); they change only when the armature is edited."""
+    bones = arm_obj.data.bones
+    out = []
+    for name in bone_names:
+        bone = bones.get(name)
+        if bone is None:
+            raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
+        out.append(bone.matrix_local.inverted_safe())
+    return out
+
+
+def bone_rest_matrices(a, arm_obj, bone_names):
+    """Each bone's rest frame, bone space to mesh space (a: armature space to mesh space), 3x4 row-major:
+    array('f') of 12 a bone.
 
     The axes are scaled to unit length: Blender splits a bone's scale in armature space, where the rest frame is
     orthonormal; a scaled object transform must not read as bone scale. The frame's directions and origin are what
     the split needs, and they are the same."""
-    a, _ = to_mesh_space(mesh_obj, arm_obj)
     bones = arm_obj.data.bones
     flat = []
     for name in bone_names:
@@ -102,19 +114,20 @@ def bone_rest_matrices(mesh_obj, arm_obj, bone_names):
     return array('f', flat)
 
 
-def pose_matrices(mesh_obj, arm_obj, bone_names):
+def pose_matrices(mesh_obj, arm_obj, bone_names, rest_inv=None):
     """Per deform bone D = A @ (pose_bone.matrix @ inv(bone.matrix_local)) @ B, rest mesh space to posed mesh
-    space, 3x4 row-major: array('f') of 12 a bone. Pass the evaluated armature (arm.evaluated_get(depsgraph)) so
-    that renders see their own frame's pose."""
+    space, 3x4 row-major: array('f') of 12 a bone. Pass the evaluated objects (obj.evaluated_get(depsgraph)) so
+    that renders see their own frame's pose. rest_inv: rest_inverses() of the same bones, if already known."""
     a, b = to_mesh_space(mesh_obj, arm_obj)
     pose = arm_obj.pose
     if pose is None:
         raise SkinlabError("armature '%s' has no pose" % arm_obj.name)
     pbones = pose.bones
     flat = []
-    for name in bone_names:
+    for i, name in enumerate(bone_names):
         pb = pbones.get(name)
         if pb is None:
             raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
-        _put34(a @ pb.matrix @ pb.bone.matrix_local.inverted_safe() @ b, flat)
+        inv = rest_inv[i] if rest_inv is not None else pb.bone.matrix_local.inverted_safe()
+        _put34(a @ pb.matrix @ inv @ b, flat)
     return array('f', flat)

@@ -109,6 +109,18 @@ def _key(idb):
     return (type(idb).__name__, getattr(idb, "name_full", idb.name))
 
 
+def _restore_orphans(scene, ids):
+    """A Skinlab modifier deleted by hand (not with Remove): give the Armature modifier back, as remove() does."""
+    for kind, name in ids:
+        if kind != 'Object':
+            continue
+        obj = scene.objects.get(name)
+        if (obj is not None and obj.type == 'MESH' and obj.skinlab.armature_modifier
+                and apply.find_modifier(obj) is None):
+            apply.restore(obj)
+            bindcache.drop(obj)
+
+
 @persistent
 def on_depsgraph_update(scene, depsgraph=None):
     global _busy
@@ -121,6 +133,7 @@ def on_depsgraph_update(scene, depsgraph=None):
         ids, geometry = _updated_keys(depsgraph)
         if not ids:
             return
+        _restore_orphans(scene, ids)
         written = set()
         for obj in skinned_objects(scene):
             arm = obj.skinlab.armature
@@ -129,6 +142,8 @@ def on_depsgraph_update(scene, depsgraph=None):
                 touched = touched or _key(arm) in ids or (arm.data is not None and _key(arm.data) in ids)
             if not touched:
                 continue
+            if arm is not None and arm.data is not None and _key(arm.data) in ids:
+                bindcache.entry(obj).rest_dirty = True  # the armature was edited: its rest may differ
             if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
                 bindcache.entry(obj).needs_check = True  # a brush stroke: re-read the weights
             refresh(obj, depsgraph, written=written)

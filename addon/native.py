@@ -252,11 +252,21 @@ class Bind:
 
 
 _context = None
+_context_threads = 0
 
 
 def context():
     """The process-wide worker pool, made on first use."""
     global _context
     if _context is None:
-        _context = Context()
+        _context = Context(_context_threads)
     return _context
+
+
+def set_threads(n_threads):
+    """Threads for the process-wide pool (0 = one a core); the pool is made again on next use."""
+    global _context, _context_threads
+    _context_threads = max(0, int(n_threads))
+    if _context is not None:
+        _context.close()
+        _context = None

@@ -6,7 +6,7 @@ bind cache: writing a stored property from a handler would tag the object and ev
 """
 import bpy
 
-from . import bindcache
+from . import bindcache, native
 
 METHOD_ITEMS = (
     ("LBS", "Linear Blend", "Linear Blend Skinning: blend the bone matrices"),
@@ -48,11 +48,42 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
                                         description="Deformations written since the bind was made")
 
 
+def _threads_changed(self, context):
+    native.set_threads(self.threads)
+
+
+class SkinlabPreferences(bpy.types.AddonPreferences):
+    # The package's own name: "skinlab" as a legacy add-on, "bl_ext.<repository>.skinlab" as an extension.
+    bl_idname = __package__
+
+    threads: bpy.props.IntProperty(name="Threads", min=0, max=256, default=0, update=_threads_changed,
+                                   description="Threads the skinning runs on (0: one a CPU core)")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(self, "threads")
+
+
+def preferences():
+    """The add-on's preferences, or None (e.g. while it is being registered)."""
+    addon = bpy.context.preferences.addons.get(__package__)
+    return addon.preferences if addon is not None else None
+
+
+_CLASSES = (SkinlabObjectSettings, SkinlabPreferences)
+
+
 def register():
-    bpy.utils.register_class(SkinlabObjectSettings)
+    for cls in _CLASSES:
+        bpy.utils.register_class(cls)
     bpy.types.Object.skinlab = bpy.props.PointerProperty(type=SkinlabObjectSettings)
+    prefs = preferences()
+    native.set_threads(prefs.threads if prefs is not None else 0)
 
 
 def unregister():
     del bpy.types.Object.skinlab
-    bpy.utils.unregister_class(SkinlabObjectSettings)
+    for cls in reversed(_CLASSES):
+        bpy.utils.unregister_class(cls)

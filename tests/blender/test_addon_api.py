@@ -94,6 +94,26 @@ class ApiTest(unittest.TestCase):
         bpy.context.view_layer.update()
         self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
 
+    def test_modifier_deleted_by_hand_gives_armature_back(self):
+        skinlab.add(self.obj, method='LBS')
+        self.assertFalse(self.obj.modifiers["Armature"].show_viewport)
+        self.obj.modifiers.remove(self.obj.modifiers["Skinlab"])
+        bpy.context.view_layer.update()
+        self.assertTrue(self.obj.modifiers["Armature"].show_viewport)
+        self.assertTrue(self.obj.modifiers["Armature"].show_render)
+        ref = rig.blender_reference(self.obj, 'LBS')
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), ref), 1e-7)
+
+    def test_preferences_use_package_name(self):
+        prefs = bpy.context.preferences.addons[skinlab.__name__].preferences
+        self.assertEqual(type(prefs).bl_idname, skinlab.__name__)
+        prefs.threads = 1
+        self.assertEqual(skinlab.native.context().threads, 1)
+        got = skinlab.deform(self.obj, method='DQS')
+        prefs.threads = 0
+        self.assertGreaterEqual(skinlab.native.context().threads, 1)
+        self.assertEqual(skinlab.deform(self.obj, method='DQS'), got)  # same bits whatever the thread count
+
     def test_armature_parent_is_found(self):
         self.obj.modifiers.remove(self.obj.modifiers["Armature"])
         mw = self.obj.matrix_world.copy()
