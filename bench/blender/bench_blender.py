@@ -39,6 +39,7 @@ N_BONES = 64
 N_POSES = 4
 WEIGHT_STEPS = 32  # weights are multiples of 1/32
 WARMUP = 2
+SLOW_MS = 250.0  # a first warm-up update slower than this: one warm-up, at least 3 timed updates a round
 SEED = 2026
 # Targets, checked on Blender 5.2 (the others are listed for information).
 TARGET_VERSION = (5, 2)
@@ -268,9 +269,10 @@ def run_block(block, obj, arm, path, skinlab, budget, refs, ref_key, record):
     seen = set()
     start = time.perf_counter()
     i = -WARMUP
+    min_updates = 7
     while True:
-        timed = i >= 0  # i counts this call's timed updates: at least 7, at most 40, within the budget if it can
-        if timed and ((i >= 7 and time.perf_counter() - start > budget) or i >= 40):
+        timed = i >= 0  # i counts this call's timed updates: at least min_updates, at most 40, within the budget
+        if timed and ((i >= min_updates and time.perf_counter() - start > budget) or i >= 40):
             break
         k = i % N_POSES
         before = skinlab.status(obj)["deform_count"] if skinlab else 0
@@ -291,6 +293,9 @@ def run_block(block, obj, arm, path, skinlab, budget, refs, ref_key, record):
             if probe == last_probe:
                 block.unchanged += 1
         last_probe = probe
+        if i == -WARMUP and dt > SLOW_MS:  # slow updates (1M vertices on old Blenders): fewer of them
+            min_updates = 3
+            i = -1
         if timed and k not in seen:  # first timed update of each pose: full check, outside the timing
             seen.add(k)
             pos = evaluated_positions(obj)

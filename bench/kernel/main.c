@@ -173,6 +173,29 @@ static void cpu_model(char *out, size_t size)
     fclose(f);
 }
 
+/* The SIMD flags that matter to the kernels, as /proc/cpuinfo lists them. */
+static void cpu_flags(char *out, size_t size)
+{
+    static const char *const wanted[] = {"sse4_2", "avx", "avx2", "fma", "avx512f"};
+    static char line[16384];
+    out[0] = 0;
+    FILE *f = fopen("/proc/cpuinfo", "r");
+    if (!f)
+        return;
+    while (fgets(line, sizeof line, f) && strncmp(line, "flags", 5))
+        ;
+    fclose(f);
+    line[strcspn(line, "\n")] = ' '; /* each flag, the last one too, is followed by a space */
+    for (size_t i = 0; i < sizeof wanted / sizeof wanted[0]; i++) {
+        char key[32];
+        snprintf(key, sizeof key, " %s ", wanted[i]);
+        if (!strncmp(line, "flags", 5) && strstr(line, key)) {
+            size_t len = strlen(out);
+            snprintf(out + len, size - len, "%s%s", len ? " " : "", wanted[i]);
+        }
+    }
+}
+
 static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out)
 {
     const bench_mesh *m = &mi->mesh;
@@ -357,7 +380,7 @@ static void json_string(FILE *f, const char *s)
 }
 
 static void write_json(const char *path, const options *o, const mesh_info *meshes, int n_meshes, const char *cpu,
-                       const char *date, unsigned lib_simd, const target_row *targets, int n_targets)
+                       const char *flags, const char *date, unsigned lib_simd, const target_row *targets, int n_targets)
 {
     FILE *f = fopen(path, "w");
     if (!f) {
@@ -366,7 +389,8 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
     }
     fprintf(f, "{\n  \"benchmark\": \"skinlab kernel\",\n  \"date\": \"%s\",\n  \"cpu\": ", date);
     json_string(f, cpu);
-    fprintf(f, ",\n  \"logical_cpus\": %ld,\n  \"compiler\": ", sysconf(_SC_NPROCESSORS_ONLN));
+    fprintf(f, ",\n  \"cpu_flags\": \"%s\",\n  \"logical_cpus\": %ld,\n  \"compiler\": ", flags,
+            sysconf(_SC_NPROCESSORS_ONLN));
     json_string(f, BENCH_COMPILER);
     fprintf(f, ",\n  \"cflags\": ");
     json_string(f, BENCH_CFLAGS);
@@ -491,8 +515,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench: library ABI %u, header %u\n", skl_abi_version(), SKL_ABI_VERSION);
         return 1;
     }
-    char cpu[256], date[32], path[1024];
+    char cpu[256], flags[128], date[32], path[1024];
     cpu_model(cpu, sizeof cpu);
+    cpu_flags(flags, sizeof flags);
     time_t now = time(NULL);
     strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
 
@@ -509,7 +534,7 @@ int main(int argc, char **argv)
             }
         }
     unsigned lib_simd = skl_context_simd(ctx[0][0]);
-    printf("kernel benchmark: %s, threads", cpu);
+    printf("kernel benchmark: %s (%s), threads", cpu, flags);
     for (int i = 0; i < o.n_threads; i++)
         printf(" %u", o.threads[i]);
     printf(", default kernels %s, %d runs\n", simd_name(lib_simd), o.runs);
@@ -554,7 +579,7 @@ int main(int argc, char **argv)
     int n_targets = collect_targets(&o, n_meshes, targets);
 
     snprintf(path, sizeof path, "%s/kernel.json", o.out_dir);
-    write_json(path, &o, meshes, n_meshes, cpu, date, lib_simd, targets, n_targets);
+    write_json(path, &o, meshes, n_meshes, cpu, flags, date, lib_simd, targets, n_targets);
     printf("wrote %s\n", path);
     snprintf(path, sizeof path, "%s/kernel.md", o.out_dir);
     write_md(path, &o, meshes, n_meshes, cpu, date, targets, n_targets);
