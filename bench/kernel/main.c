@@ -473,6 +473,12 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                 m->mesh.name, m->mesh.description, m->mesh.n_vertices, m->mesh.n_bones,
                 (double)m->influences / (double)m->mesh.n_vertices, (double)m->bind_bytes[0] / 1e6,
                 (double)m->bind_bytes[1] / 1e6, m->bind_ms[0], m->bind_ms[1]);
+        fprintf(f, "One deform moves, and the stream reference copies: %.1f MB read (bind + matrices) + %.1f MB written "
+                   "(positions); %.1f MB + %.1f MB with normals.\n\n",
+                (double)find(mi, 0, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
+                (double)find(mi, 0, o->threads[0], 0, KIND_STREAM)->bytes_written / 1e6,
+                (double)find(mi, 1, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
+                (double)find(mi, 1, o->threads[0], 0, KIND_STREAM)->bytes_written / 1e6);
         fprintf(f, "| outputs | threads | kernels | LBS ms | LBS Mvert/s | LBS of stream | DQS ms | DQS Mvert/s | "
                    "DQS of stream | DQS/LBS | stream ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (int nr = 0; nr < 2; nr++)
