@@ -65,9 +65,9 @@ def add_lights(scene, center, size):
     """A key sun, a fill area and a rim area, scaled to the subject (Workbench ignores them)."""
     objs = []
     for name, kind, energy, rot, offset in (
-            ('Skinlab key', 'SUN', 3.0, (50.0, 0.0, 30.0), None),
-            ('Skinlab fill', 'AREA', 120.0, None, (-1.2, -1.6, 0.6)),
-            ('Skinlab rim', 'AREA', 150.0, None, (1.0, 1.8, 1.2))):
+            ('Skinlab key', 'SUN', 1.6, (50.0, 0.0, 30.0), None),
+            ('Skinlab fill', 'AREA', 12.0, None, (-1.2, -1.6, 0.6)),
+            ('Skinlab rim', 'AREA', 20.0, None, (1.0, 1.8, 1.2))):
         data = bpy.data.lights.new(name, kind)
         data.energy = energy * (size * size if kind == 'AREA' else 1.0)
         if kind == 'AREA':
