@@ -226,6 +226,81 @@ def character_section(path, backend, n_frames):
     return res
 
 
+def joint_section(path, backend):
+    """A real elbow from rest: twisted 90 and 180 degrees, bent 120. Radius ratio over the vertices around the joint."""
+    from mathutils import Vector
+    meshes, rig = load.load(path)
+    bone = load.find_elbow(rig)
+    if bone is None:
+        return None
+    load.rest_pose(rig)
+    ob = max(meshes, key=lambda m: len(m.data.vertices))
+    rest = methods.rest_positions(ob)
+    ps = polys(ob.data)
+    lo = [min(rest[k::3]) for k in range(3)]
+    hi = [max(rest[k::3]) for k in range(3)]
+    diag = sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5
+    closed = measure.is_closed(rest, ps, tol=1e-5 * diag)
+    tris = measure.triangles(ps)
+    v0 = measure.signed_volume(rest, tris)
+    # The forearm's axis in mesh space: the twist turns about it.
+    to_mesh = ob.matrix_world.inverted() @ rig.matrix_world
+    b = rig.data.bones[bone]
+    head, tail = to_mesh @ b.head_local, to_mesh @ b.tail_local
+    axis = (tail - head).normalized()
+    length = (tail - head).length
+    # Around the joint: a slab across the elbow, near the axis (not the torso), not on the axis itself.
+    near = []
+    for i in range(len(rest) // 3):
+        rel = Vector(rest[3 * i:3 * i + 3]) - head
+        s = rel.dot(axis)
+        rad = (rel - s * axis).length
+        if abs(s) < 0.15 * length and rad < 0.6 * length:
+            near.append((i, rad))
+    if not near:
+        return None
+    med = statistics.median(r for _, r in near)
+    ring = [i for i, r in near if r > 0.3 * med]
+    d = Deformer(ob, rig, backend)
+    rows = []
+    for label, bend, twist in (('twist 90', 0.0, 90.0), ('twist 180', 0.0, 180.0), ('bend 120', 120.0, 0.0)):
+        load.bend_twist(rig, bone, bend, twist)
+        pos = {m: d.skinlab(m)[0] for m in ('LBS', 'DQS')}
+        if pos['LBS'] is None:
+            pos = {m: d.blender(m)[0] for m in ('LBS', 'DQS')}
+        r = {'pose': label}
+        for m in ('LBS', 'DQS'):
+            r['ratio_' + m] = measure.radius_ratio(rest, pos[m], ring, tuple(head), tuple(axis)) if twist else None
+            r['vol_' + m] = measure.signed_volume(pos[m], tris) / v0 - 1.0 if closed and v0 else None
+        r['dist'] = max(measure.distances(pos['LBS'], pos['DQS']))
+        rows.append(r)
+    return {'file': os.path.relpath(path, os.path.join(REPO, 'data')), 'bone': bone, 'ring': len(ring),
+            'closed': closed, 'rows': rows, 'diag': diag}
+
+
+def joints_md(joints):
+    out = ['## Real elbows, twisted and bent', '',
+           'Each character from its rest pose (animation off), one bone moved: the forearm found by '
+           '`find_elbow` in `tools/comparison/load.py` (by name, by the Pinocchio joint naming, or the highest '
+           'middle bone of a three-bone limb), twisted about its own axis or bent about the hinge of the rest '
+           'limb. Radius ratio: the smallest distance to the forearm axis, posed over rest, among the vertices '
+           'in a slab across the elbow (the ring count below). Volume only for closed meshes.', '',
+           '| character | forearm bone | ring vertices | pose | LBS radius ratio | DQS radius ratio | LBS volume '
+           '| DQS volume | largest LBS-DQS distance |',
+           '|---|---|---:|---|---:|---:|---:|---:|---:|']
+    for j in joints:
+        for r in j['rows']:
+            out.append('| %s | %s | %d | %s | %s | %s | %s | %s | %.4g (%.2f%%) |' % (
+                j['file'], j['bone'], j['ring'], r['pose'],
+                '%.3f' % r['ratio_LBS'] if r['ratio_LBS'] is not None else '',
+                '%.3f' % r['ratio_DQS'] if r['ratio_DQS'] is not None else '',
+                pct(r['vol_LBS']) if r['vol_LBS'] is not None else 'open mesh',
+                pct(r['vol_DQS']) if r['vol_DQS'] is not None else 'open mesh',
+                r['dist'], 100.0 * r['dist'] / j['diag']))
+    out.append('')
+    return out
+
+
 def vol_range(v):
     if not v:
         return 'open mesh'
@@ -302,6 +377,15 @@ def main(argv):
         if f.endswith(('.glb', '.gltf')):
             chars += character_section(os.path.join(gltf_dir, f), a.backend, a.frames)
             print('report: %s done (%.1fs)' % (f, time.perf_counter() - t0))
+    joints = []
+    for f in ('gltf/CesiumMan.glb', 'gltf/RiggedFigure.glb', 'gltf/Fox.glb',
+              'pinocchio/cesiumman/cesiumman_pinocchio_frame.obj'):
+        if f.endswith('.obj') and a.backend != 'skinlab':
+            continue  # the Pinocchio importer is part of the add-on
+        j = joint_section(os.path.join(REPO, 'data', f), a.backend)
+        if j:
+            joints.append(j)
+        print('report: %s elbow done (%.1fs)' % (f, time.perf_counter() - t0))
     imgs = [] if a.no_images else render_images(a.out, a.backend if a.backend == 'armature' else 'skinlab')
     sk = methods.load_skinlab() if a.backend == 'skinlab' else None
     t180, b120 = facts['t180'], facts['b120']
@@ -328,7 +412,17 @@ def main(argv):
                'zero, red the largest, printed in the label). Rendered by `tools/turntable.py` (Workbench).', '']
         for fname, caption in imgs:
             md += ['![%s](img/%s)' % (caption, fname), '', '*%s*' % caption, '']
-    md += arm_md + characters_md(chars)
+    md += arm_md + characters_md(chars) + joints_md(joints)
+    md += ['## Rendering the comparison yourself', '',
+           '- `./build.sh demo` (that is, `tools/demo.sh`): the arm twisting 0..180 and bending 0..120, a turntable of '
+           'the twisted arm with Blender\'s own Preserve Volume as a third column, elbow close-ups of the arm and '
+           'CesiumMan, a CesiumMan turntable; PNG frames, contact sheets and H.264 videos in `out/`, with the '
+           'character\'s license in `out/ATTRIBUTION.md`.',
+           '- `blender -b --python tools/turntable.py -- --input FILE|arm --methods lbs,dqs,heat --out DIR` for any '
+           '.blend, .glb/.gltf, .fbx or Pinocchio rig (.obj); `--closeup auto --bend 120` or `--twist 180` for a '
+           'joint, `--sweep bend|twist` to animate it, `--frames START:END` to split the orbit over farm jobs, '
+           '`--engine eevee|cycles` (the docstring lists everything).',
+           '- In Blender: Render > Skinlab LBS/DQS Turntable on the active skinned mesh.', '']
     md += ['## Notes', '',
            '- A mesh counts as closed only if the weld leaves no boundary or non-manifold edge; open meshes get '
            'no volume figure, since a signed tetrahedron sum is not a volume there.',
