@@ -246,12 +246,15 @@ class Block:
         self.unchanged = 0       # updates after which the probe vertex did not move
         self.ref_diff = None     # largest difference from the reference positions of the same pose
         self.ref_stale = None    # ... from the previous pose's reference (should be large)
+        self.handler_ms = []     # Skinlab's own time in its handler (pose read + kernel + attribute write)
 
     def summary(self):
         t = sorted(self.times)
         n = len(t)
         med = (t[n // 2] if n % 2 else 0.5 * (t[n // 2 - 1] + t[n // 2])) if n else None
+        h = sorted(self.handler_ms)
         return {"median_ms": med, "min_ms": t[0] if n else None, "updates": n,
+                "handler_median_ms": h[len(h) // 2] if h else None,
                 "handler_misses": self.handler_misses, "probe_unchanged": self.unchanged,
                 "max_diff_vs_reference": self.ref_diff, "max_diff_vs_previous_pose": self.ref_stale}
 
@@ -288,8 +291,11 @@ def run_block(block, obj, arm, path, skinlab, budget, refs, ref_key, record):
         dt = 1e3 * (time.perf_counter() - t0)
         if timed:
             block.times.append(dt)
-            if skinlab and skinlab.status(obj)["deform_count"] <= before:
-                block.handler_misses += 1
+            if skinlab:
+                st = skinlab.status(obj)
+                if st["deform_count"] <= before:
+                    block.handler_misses += 1
+                block.handler_ms.append(st["last_deform_ms"])
             if probe == last_probe:
                 block.unchanged += 1
         last_probe = probe
@@ -450,7 +456,9 @@ def main():
                     break
     except OSError:
         pass
-    print("Blender benchmark on Blender %s (%s, %d CPUs)" % (version, cpu, os.cpu_count() or 0))
+    load_start = os.getloadavg()[0]
+    print("Blender benchmark on Blender %s (%s, %d CPUs, load average %.2f)" % (version, cpu, os.cpu_count() or 0,
+                                                                            load_start))
     skinlab, skinlab_error = None, None
     try:
         skinlab = enable_addon(args.addon_path)
@@ -495,7 +503,7 @@ def main():
 
     doc = {"benchmark": "skinlab blender", "blender": version, "blender_version_string": bpy.app.version_string,
            "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "cpu": cpu, "logical_cpus": os.cpu_count(),
-           "python": platform.python_version(), "rounds": args.rounds, "warmup_updates": WARMUP,
+           "python": platform.python_version(), "load_average_1min": [load_start, os.getloadavg()[0]], "rounds": args.rounds, "warmup_updates": WARMUP,
            "skinlab_error": skinlab_error, "sizes": results,
            "targets_apply": applies,
            "targets": [{"target": t, "value": v, "pass": ok} for t, v, ok in targets],
@@ -521,9 +529,10 @@ NAMES = {"armature_lbs": "Armature modifier", "armature_pv": "Armature, Preserve
 
 def markdown(doc):
     L = ["# Skinlab Blender benchmark: Blender %s" % doc["blender_version_string"], "",
-         "%s, %s logical CPUs; %s. Milliseconds from a change to the evaluated mesh; median of all updates of %d "
-         "rounds (after %d warm-up updates a block)." % (doc["cpu"], doc["logical_cpus"], doc["date"], doc["rounds"],
-                                                          doc["warmup_updates"]), ""]
+         "%s, %s logical CPUs (1-minute load average %.1f at the start, %.1f at the end); %s. Milliseconds from a "
+         "change to the evaluated mesh; median of all updates of %d rounds (after %d warm-up updates a block)."
+         % (doc["cpu"], doc["logical_cpus"], doc["load_average_1min"][0], doc["load_average_1min"][1], doc["date"],
+            doc["rounds"], doc["warmup_updates"]), ""]
     if doc["skinlab_error"]:
         L += ["**Skinlab could not be loaded**: %s" % doc["skinlab_error"], ""]
     for r in doc["sizes"]:
@@ -542,6 +551,11 @@ def markdown(doc):
                                                      fmt(q.get("skinlab_lbs_over_armature_lbs")),
                                                      fmt(q.get("armature_pv_over_lbs")),
                                                      fmt(q.get("skinlab_dqs_over_lbs"))))
+        for path, p in r["paths"].items():
+            h = [(NAMES[c], p[c].get("handler_median_ms")) for c in ("skinlab_lbs", "skinlab_dqs") if c in p]
+            if h:
+                L.append("%s: of each update, Skinlab's handler (pose read, kernel, attribute write) took %s; the "
+                         "rest is Blender's evaluation." % (path, ", ".join("%s %s ms" % (n, fmt(v)) for n, v in h)))
         L.append("")
         if r.get("skinlab_add_ms") is not None:
             L.append("Skinlab bind (`skinlab.add` on an unbound object: read vertex groups, bind, first deform and "

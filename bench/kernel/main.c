@@ -6,6 +6,7 @@
  * each thread count (one context each) and each SIMD level (default; SKL_CONTEXT_FORCE_SCALAR), the cases of one
  * group (stream, LBS, DQS) are timed round-robin, so drifting machine load hits them alike: warm-up rounds first,
  * then the median of R rounds. Writes OUT/kernel.json and OUT/kernel.md. */
+#define _DEFAULT_SOURCE /* getloadavg */
 #define _POSIX_C_SOURCE 200809L
 #include "bench.h"
 
@@ -71,6 +72,7 @@ typedef struct mesh_info {
     double bind_ms[2];
 } mesh_info;
 
+static double g_load[2]; /* 1-minute load average at the start and at the end: how busy the machine was */
 static result g_results[512];
 static int g_n_results;
 static check_row g_checks[16];
@@ -120,7 +122,7 @@ static void parse_threads(const char *s, options *o)
 static options parse_args(int argc, char **argv)
 {
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-    options o = {1000000, 9, {1}, 1, "build/bench/cesiumman.skin", "build/bench"};
+    options o = {1000000, 15, {1}, 1, "build/bench/cesiumman.skin", "build/bench"};
     if (ncpu > 1)
         o.threads[o.n_threads++] = (unsigned)ncpu;
     for (int i = 1; i < argc; i++) {
@@ -389,8 +391,8 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
     }
     fprintf(f, "{\n  \"benchmark\": \"skinlab kernel\",\n  \"date\": \"%s\",\n  \"cpu\": ", date);
     json_string(f, cpu);
-    fprintf(f, ",\n  \"cpu_flags\": \"%s\",\n  \"logical_cpus\": %ld,\n  \"compiler\": ", flags,
-            sysconf(_SC_NPROCESSORS_ONLN));
+    fprintf(f, ",\n  \"cpu_flags\": \"%s\",\n  \"logical_cpus\": %ld,\n  \"load_average_1min\": [%.2f, %.2f],"
+               "\n  \"compiler\": ", flags, sysconf(_SC_NPROCESSORS_ONLN), g_load[0], g_load[1]);
     json_string(f, BENCH_COMPILER);
     fprintf(f, ",\n  \"cflags\": ");
     json_string(f, BENCH_CFLAGS);
@@ -459,8 +461,9 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
         perror(path);
         exit(1);
     }
-    fprintf(f, "# Skinlab kernel benchmark\n\n%s, %ld logical CPUs; %s; %s, `%s`.\n", cpu,
-            sysconf(_SC_NPROCESSORS_ONLN), date, BENCH_COMPILER, BENCH_CFLAGS);
+    fprintf(f, "# Skinlab kernel benchmark\n\n%s, %ld logical CPUs (1-minute load average %.1f at the start, %.1f at "
+               "the end); %s; %s, `%s`.\n", cpu, sysconf(_SC_NPROCESSORS_ONLN), g_load[0], g_load[1], date,
+            BENCH_COMPILER, BENCH_CFLAGS);
     fprintf(f, "Poses: rigid (random rotation up to 90 degrees and translation per bone, fixed seed), so DQS takes its "
                "no-scale path. Median of %d rounds after %d warm-up rounds; stream, LBS and DQS timed round-robin. "
                "\"of stream\" = streaming-reference time / kernel time (1.0 = as fast as plain memcpy of the same "
@@ -524,6 +527,8 @@ int main(int argc, char **argv)
     char cpu[256], flags[128], date[32], path[1024];
     cpu_model(cpu, sizeof cpu);
     cpu_flags(flags, sizeof flags);
+    if (getloadavg(g_load, 1) != 1)
+        g_load[0] = -1.0;
     time_t now = time(NULL);
     strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
 
@@ -581,6 +586,8 @@ int main(int argc, char **argv)
         skl_bind_destroy(binds[0]);
         skl_bind_destroy(binds[1]);
     }
+    if (getloadavg(g_load + 1, 1) != 1)
+        g_load[1] = -1.0;
     target_row targets[64];
     int n_targets = collect_targets(&o, n_meshes, targets);
 
