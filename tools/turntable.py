@@ -88,6 +88,9 @@ def pose_character(a, rig):
     scene = bpy.context.scene
     if a.action:
         act = bpy.data.actions.get(a.action)
+        if act is None:  # importers add suffixes (glTF in 3.4: 'Walk_root'): accept one unambiguous prefix
+            hits = [x for x in bpy.data.actions if x.name.startswith(a.action)]
+            act = hits[0] if len(hits) == 1 else None
         if act is None:
             raise load.InputError('no action %r (the file has: %s)' % (a.action, ', '.join(x.name for x in bpy.data.actions) or 'none'))
         from comparison import compat
@@ -303,6 +306,8 @@ if __name__ == '__main__':
     argv = sys.argv[sys.argv.index('--') + 1:] if '--' in sys.argv else []
     try:
         main(argv)
-    except load.InputError as e:
+    except Exception as e:  # bad input says what to fix; anything else is a bug and keeps its traceback
+        if not isinstance(e, (load.InputError, RuntimeError)) and type(e).__name__ not in ('SkinlabError', 'PinocchioError'):
+            raise
         print('turntable.py: error: %s' % e, file=sys.stderr)
         sys.exit(2)
