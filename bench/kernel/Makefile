@@ -14,18 +14,21 @@ ALL_CFLAGS := -std=c11 $(CFLAGS) $(WARN) -I$(REPO)/csrc/include -pthread
 SRCS := main.c mesh.c stream.c check.c
 OBJS := $(SRCS:%.c=$(OBJ)/%.o)
 
-.PHONY: all objects clean
+.PHONY: all objects clean FORCE
 all: $(OUT)/bench_kernel
 objects: $(OBJS)
 
 $(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
 	$(CC) $(ALL_CFLAGS) -DBENCH_CFLAGS='"$(CC) $(ALL_CFLAGS)"' -c $< -o $@
 
-$(OUT)/bench_kernel: $(OBJS) $(LIBDIR)/libskinlab.so
+# Always relinked (it is cheap): the rpath names LIBDIR, which make cannot see change.
+$(OUT)/bench_kernel: $(OBJS) $(LIBDIR)/libskinlab.so FORCE
 	$(CC) $(ALL_CFLAGS) -o $@ $(OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
 
 $(OBJ):
 	mkdir -p $@
+
+FORCE:
 
 clean:
 	rm -rf $(OBJ) $(OUT)/bench_kernel
