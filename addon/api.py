@@ -72,7 +72,8 @@ def pose(obj, depsgraph, arm=None):
     except (RuntimeError, ReferenceError) as ex:
         raise SkinlabError("cannot evaluate '%s' / '%s': %s" % (obj.name, arm.name, ex)) from None
     entry = bindcache.ensure(obj, arm, mesh_eval, arm_eval)
-    return entry, gather.pose_matrices(mesh_eval, arm_eval, entry.bone_names, entry.rest_inv)
+    return entry, gather.pose_matrices(mesh_eval, arm_eval, entry.bone_names, entry.rest_inv,
+                                       armature_space=entry.to_mesh is not None)
 
 
 def add(obj, method='DQS', armature=None):
@@ -100,7 +101,7 @@ def add(obj, method='DQS', armature=None):
     # object stays as it was.
     depsgraph = bpy.context.evaluated_depsgraph_get()
     entry, matrices = pose(obj, depsgraph, arm)
-    entry.bind.deform(native.context(), method, matrices)
+    bindcache.deform(entry, method, matrices)
 
     settings = obj.skinlab
     settings.armature = arm
@@ -137,7 +138,7 @@ def deform(obj, depsgraph=None, method=None):
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     entry, matrices = pose(obj, depsgraph)
-    return entry.bind.deform(native.context(), method, matrices)
+    return bindcache.deform(entry, method, matrices)
 
 
 def status(obj):

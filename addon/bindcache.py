@@ -10,6 +10,10 @@ armature) re-reads everything; a "check" (after weight painting, leaving Edit Mo
 weights and rest positions and rebuilds only if they differ; a changed bone rest matrix in mesh space (the objects
 moved relative to each other) rebuilds the C bind from the arrays already read.
 """
+from array import array
+
+from mathutils import Matrix
+
 from . import gather, native
 from .native import SkinlabError
 
@@ -25,6 +29,10 @@ class Entry:
         self.rest_inv = None  # inv(bone.matrix_local) a bone, armature space
         self.rest_dirty = True  # the armature's rest may have changed (edited, undo, reload)
         self.placement = None  # armature space to mesh space, as a tuple, when bone_rest was made
+        # Set when that placement is no similarity (non-uniform scale or shear between mesh and armature): the bind
+        # is then made in armature space, as Blender's Armature modifier computes, and to_mesh maps its output back.
+        self.to_mesh = None
+        self.tmp = None
         self.bind = None
         self.out = None
         self.needs_check = False
@@ -165,14 +173,24 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
         e.rest_dirty = False
     a, _ = gather.to_mesh_space(src_mesh, src_arm)
     placement = tuple(a[0]) + tuple(a[1]) + tuple(a[2])
-    bone_rest = e.bone_rest
-    if placement != e.placement:
-        bone_rest = gather.bone_rest_matrices(a, src_arm, e.bone_names)
+    bone_rest, rest = e.bone_rest, None
+    if placement != e.placement or rebuild or e.bind is None:
+        if gather.is_similarity(a):
+            bone_rest = gather.bone_rest_matrices(a, src_arm, e.bone_names)
+            to_mesh, rest = None, e.rest
+        else:
+            bone_rest = gather.bone_rest_matrices(Matrix.Identity(4), src_arm, e.bone_names)
+            to_mesh = a
+        if (to_mesh is None) != (e.to_mesh is None) or to_mesh is not None:
+            rebuild = True  # another space, or the rest in armature space moved
+        e.to_mesh = to_mesh
         e.placement = placement
     if rebuild or e.bind is None or bone_rest != e.bone_rest:
+        if rest is None:
+            rest = e.rest if e.to_mesh is None else transform_points(e.rest, e.to_mesh.inverted_safe())
         e.free()
         e.last_matrices = None
-        e.bind = native.Bind(e.rest, e.offsets, e.bones, e.weights, len(e.bone_names), bone_rest)
+        e.bind = native.Bind(rest, e.offsets, e.bones, e.weights, len(e.bone_names), bone_rest)
         e.bone_rest = bone_rest
         e.bind_count += 1
         e.n_vertices = e.bind.vertex_count
@@ -183,3 +201,30 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
         e.free()
         raise SkinlabError("the bind of '%s' no longer matches its mesh: rebind" % obj.name)
     return e
+
+
+_one_bone = {}  # n -> (offsets, bones, weights) of a skin where every vertex follows bone 0 fully
+
+
+def transform_points(points, m, out=None):
+    """m @ p for every point of points (array('f') of 3N), computed by the library: a one-bone skin, LBS."""
+    n = len(points) // 3
+    arrays = _one_bone.get(n)
+    if arrays is None:
+        _one_bone.clear()
+        arrays = _one_bone[n] = (native.uint_array(range(n + 1)), native.uint_array(bytes(4 * n)),
+                                 array('f', [1.0]) * n)
+    bind = native.Bind(points, arrays[0], arrays[1], arrays[2], 1)
+    try:
+        return bind.deform(native.context(), 'LBS', gather.matrix34(m), out)
+    finally:
+        bind.close()
+
+
+def deform(e, method, matrices, out=None):
+    """Skin with e's bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is in."""
+    if e.to_mesh is None:
+        return e.bind.deform(native.context(), method, matrices, out)
+    e.tmp = e.bind.deform(native.context(), method, matrices, e.tmp if e.tmp is not None and len(e.tmp) == 3 *
+                          e.bind.vertex_count else None)
+    return transform_points(e.tmp, e.to_mesh, out)

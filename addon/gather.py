@@ -6,6 +6,8 @@ ignored; weights are normalised (in C); a vertex with no weight stays put.
 """
 from array import array
 
+from mathutils import Matrix
+
 from .native import SkinlabError, uint_array
 
 
@@ -114,11 +116,39 @@ def bone_rest_matrices(a, arm_obj, bone_names):
     return array('f', flat)
 
 
-def pose_matrices(mesh_obj, arm_obj, bone_names, rest_inv=None):
+def is_similarity(m, tol=1e-6):
+    """True if m's 3x3 part is a rotation times a uniform scale (no shear, no non-uniform scale): then skinning in
+    mesh space gives what Blender gets in armature space, for DQS too."""
+    cols = [(m[0][j], m[1][j], m[2][j]) for j in range(3)]
+    sq = [c[0] * c[0] + c[1] * c[1] + c[2] * c[2] for c in cols]
+    s = max(sq)
+    if not s > 0.0:
+        return False
+    for j in range(3):
+        if abs(sq[j] - s) > tol * s:
+            return False
+        k = (j + 1) % 3
+        if abs(sum(cols[j][i] * cols[k][i] for i in range(3))) > tol * s:
+            return False
+    return True
+
+
+def matrix34(m):
+    """A 4x4 mathutils Matrix as 3x4 row-major array('f')."""
+    flat = []
+    _put34(m, flat)
+    return array('f', flat)
+
+
+def pose_matrices(mesh_obj, arm_obj, bone_names, rest_inv=None, armature_space=False):
     """Per deform bone D = A @ (pose_bone.matrix @ inv(bone.matrix_local)) @ B, rest mesh space to posed mesh
     space, 3x4 row-major: array('f') of 12 a bone. Pass the evaluated objects (obj.evaluated_get(depsgraph)) so
-    that renders see their own frame's pose. rest_inv: rest_inverses() of the same bones, if already known."""
-    a, b = to_mesh_space(mesh_obj, arm_obj)
+    that renders see their own frame's pose. rest_inv: rest_inverses() of the same bones, if already known.
+    armature_space: leave A and B out (the matrices then map armature space to armature space)."""
+    if armature_space:
+        a = b = Matrix.Identity(4)
+    else:
+        a, b = to_mesh_space(mesh_obj, arm_obj)
     pose = arm_obj.pose
     if pose is None:
         raise SkinlabError("armature '%s' has no pose" % arm_obj.name)

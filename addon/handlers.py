@@ -16,7 +16,7 @@ from array import array
 import bpy
 from bpy.app.handlers import persistent
 
-from . import api, apply, bindcache, native
+from . import api, apply, bindcache
 from .native import SkinlabError
 
 _busy = False
@@ -64,7 +64,7 @@ def refresh(obj, depsgraph, force=False, written=None):
         n = 3 * entry.bind.vertex_count
         if entry.out is None or len(entry.out) != n:
             entry.out = array('f', bytes(4 * n))
-        entry.bind.deform(native.context(), method, matrices, entry.out)
+        bindcache.deform(entry, method, matrices, entry.out)
         apply.write_positions(mesh, entry.out)
     except SkinlabError as ex:
         e.set_status(str(ex), error=True)

@@ -65,6 +65,22 @@ class ApiTest(unittest.TestCase):
     def test_dqs_matches_armature_modifier(self):
         self.check_method('DQS')
 
+    def test_non_uniform_object_scale(self):
+        # Blender blends Preserve Volume in armature space; with a sheared placement mesh space would differ.
+        self.obj.scale = (1.0, 1.5, 0.7)
+        bpy.context.view_layer.update()
+        for method in ('DQS', 'LBS'):
+            ref = rig.blender_reference(self.obj, method)
+            got = skinlab.deform(self.obj, method=method)
+            self.assertLessEqual(rig.max_error(got, ref) / self.diag, rig.TOL[method], method)
+        skinlab.add(self.obj, method='DQS')
+        ref = rig.blender_reference(self.obj, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['DQS'])
+        self.obj.scale = (1.2, 1.2, 1.2)  # back to a similarity: mesh space again, still right
+        bpy.context.view_layer.update()
+        ref = rig.blender_reference(self.obj, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['DQS'])
+
     def test_add_twice_updates(self):
         skinlab.add(self.obj, method='LBS')
         mod = skinlab.add(self.obj, method='DQS')
