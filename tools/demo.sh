@@ -10,6 +10,7 @@
 #   arm-twist-turntable/                the twisted arm, camera orbiting 360: LBS | DQS | Blender's own DQS
 #   arm-closeup-*/                      the elbow close up at 120 degrees of bend and 180 of twist
 #   cesiumman-turntable/, cesiumman-elbow-*/   CesiumMan (data/gltf, CC-BY 4.0) mid-stride, and its elbow
+#   pinocchio-elbow-twist180/           CesiumMan as rigged by Pinocchio (data/pinocchio), through Skinlab's importer
 # Each folder holds frames/, tiles/, contact_sheet.png and a video (.mp4) where it has more than one frame.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -71,9 +72,14 @@ render arm-closeup-twist180  --input arm --twist 180 --closeup auto --methods lb
 render cesiumman-turntable   --input "$CESIUM" --frame 17 --orbit-frames 24 --methods lbs,dqs,heat --resolution 160x240
 render cesiumman-elbow-bend120  --input "$CESIUM" --bend 120 --closeup auto --methods lbs,dqs,heat --resolution 240x240
 render cesiumman-elbow-twist180 --input "$CESIUM" --twist 180 --closeup auto --azimuth 0 --methods lbs,dqs,heat --resolution 240x240
+# The same character rigged automatically by Pinocchio (data/pinocchio), read by Skinlab's importer.
+PINO="$REPO/data/pinocchio/cesiumman/cesiumman_pinocchio_frame.obj"
+if [ -f "$REPO/build/skinlab/io_pinocchio.py" ]; then
+  render pinocchio-elbow-twist180 --input "$PINO" --twist 180 --closeup auto --methods lbs,dqs,heat --resolution 240x240
+fi
 
 # The character is other people's work: its license travels with the renders.
-cp "$OUT/cesiumman-turntable/ATTRIBUTION.md" "$OUT/ATTRIBUTION.md"
+for f in "$OUT"/*/ATTRIBUTION.md; do cat "$f"; echo; done | awk 'BEGIN { RS = ""; ORS = "\n\n" } !seen[$0]++' >"$OUT/ATTRIBUTION.md"
 {
   echo "Skinlab demo: LBS against DQS. Made by tools/demo.sh on $(date -u '+%Y-%m-%d %H:%M UTC') with $("$BLENDER" --version 2>/dev/null | head -n 1)."
   echo "Columns: left LBS, then DQS, then a heat map (the DQS result coloured by its distance to LBS: blue 0, red the largest)"

@@ -132,19 +132,20 @@ def set_sweep(a, rig, i):
 
 
 def attribution(path):
-    """The data/README.md rows that name the input file, so the output carries its license."""
+    """The data/README.md rows that name the input file (or its folder), so the output carries its license."""
     path = os.path.abspath(path)
     data = os.path.join(REPO, 'data')
     if not path.startswith(data + os.sep):
         return None
-    rel = os.path.relpath(path, data)
-    key = rel.split(os.sep)[0] + '/' + os.path.basename(path) if os.sep in rel else rel
-    rows = [ln for ln in open(os.path.join(data, 'README.md'), encoding='utf-8')
-            if ln.startswith('|') and (key in ln or (rel.split(os.sep)[0] + '/' + rel.split(os.sep)[1] + '/') in ln)]
-    head = [ln for ln in open(os.path.join(data, 'README.md'), encoding='utf-8') if ln.startswith('| file')][:1]
+    rel = os.path.relpath(path, data).replace(os.sep, '/')
+    keys = [rel] + ['/'.join(rel.split('/')[:k]) + '/' for k in range(1, rel.count('/') + 1)]
+    with open(os.path.join(data, 'README.md'), encoding='utf-8') as f:
+        lines = f.readlines()
+    rows = [ln for ln in lines if ln.startswith('| ') and any('| %s |' % k in ln for k in keys)]
+    head = [ln for ln in lines if ln.startswith('| file')][:1]
     if not rows:
         return None
-    return ('Input: data/%s, made by other people (from Skinlab\'s data/README.md):\n\n' % rel.replace(os.sep, '/')
+    return ("Input: data/%s, made by other people (from Skinlab's data/README.md):\n\n" % rel
             + ''.join(head) + '|---|---|---|---|---|\n' + ''.join(rows))
 
 

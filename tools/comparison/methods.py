@@ -105,6 +105,10 @@ def make_column(col, meshes, arm, scene):
         if col.backend == 'skinlab':
             load_skinlab(required=True).add(ob, method=col.method, armature=arm)
         else:
+            sk = _skinlab if _skinlab is not None and 'skinlab' in bpy.context.preferences.addons else None
+            if sk is not None and any(m.type == 'NODES' and m.name == 'Skinlab' for m in ob.modifiers):
+                sk.remove(ob)  # the input already used Skinlab: give this column the Armature modifier back
+            mod = armature_modifier(ob)
             mod.object = mod.object or arm
             mod.use_deform_preserve_volume = (col.method == 'DQS')
             mod.show_viewport = mod.show_render = True
