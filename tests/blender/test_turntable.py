@@ -60,6 +60,15 @@ class TurntableOutputs(unittest.TestCase):
             head = f.read(12)
         self.assertEqual(head[4:8], b'ftyp', 'not an MP4 file')
         self.assertGreater(os.path.getsize(vid), 1000)
+        probe = shutil.which('ffprobe')  # on the host; the chroots may lack it
+        if probe:
+            import subprocess
+            info = subprocess.run([probe, '-v', 'error', '-select_streams', 'v:0', '-count_frames', '-show_entries',
+                                   'stream=codec_name,width,height,nb_read_frames', '-of', 'default=nw=1', vid],
+                                  capture_output=True, text=True, check=True).stdout
+            self.assertIn('codec_name=h264', info)
+            self.assertIn('width=%d' % (3 * W + 2 * 2), info)
+            self.assertIn('nb_read_frames=%d' % FRAMES, info)
         with open(os.path.join(OUT, 'info.txt'), encoding='utf-8') as f:
             self.assertIn('backend skinlab', f.read())
 
