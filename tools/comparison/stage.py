@@ -173,7 +173,7 @@ class Camera:
         else:
             # A cylinder (radius about Z, half height) seen from any azimuth: fit its width and its height.
             self.distance = margin * max(radius / math.sin(half_w),
-                                         radius + height / math.tan(self.half_h) + radius * math.tan(self.elevation))
+                                         radius + 1.1 * height / math.tan(self.half_h) + radius * math.tan(self.elevation))
         self.label = None
 
     def orbit(self, index, count, start_azimuth=-90.0):
@@ -181,8 +181,10 @@ class Camera:
         a = math.radians(start_azimuth) + 2.0 * math.pi * index / count
         e = self.elevation
         off = Vector((math.cos(a) * math.cos(e), math.sin(a) * math.cos(e), math.sin(e))) * self.distance
-        self.ob.location = self.center + off
-        _look_at(self.ob, self.center)
+        # Aim a little above the centre: the subject sits lower, clear of the label at the top.
+        target = self.center + Vector((0.0, 0.0, 0.08 * self.distance * math.tan(self.half_h)))
+        self.ob.location = target + off
+        _look_at(self.ob, target)
         return math.degrees(a - math.radians(start_azimuth)) % 360.0
 
     def add_label(self, text=''):
