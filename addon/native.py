@@ -8,6 +8,7 @@ library's own message.
 import ctypes
 import os
 import sys
+import threading
 from array import array
 
 ABI_VERSION = 1  # SKL_ABI_VERSION this binding was written against
@@ -146,10 +147,12 @@ def uint_array(values=()):
 
 
 class Context:
-    """A worker pool. One call at a time; Skinlab keeps one a process."""
+    """A worker pool. The library runs one call at a time on it (a second would get SKL_ERR_BUSY); the lock makes
+    a call from another thread (a render with the UI open) wait its turn instead."""
 
     def __init__(self, n_threads=0, flags=0):
         self._lib = load()
+        self.lock = threading.Lock()
         handle = ctypes.c_void_p()
         _check(self._lib.skl_context_create(n_threads, flags, ctypes.byref(handle)), "skl_context_create")
         self._handle = handle
@@ -235,8 +238,9 @@ class Bind:
             out = array("f", bytes(12 * self.vertex_count))
         p_out = _ptr(out, "f", _c_float_p)
         _need(out, 3 * self.vertex_count, "output positions")
-        _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
-                                    self.vertex_count), "skl_deform")
+        with ctx.lock:
+            _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
+                                        self.vertex_count), "skl_deform")
         return out
 
     def close(self):

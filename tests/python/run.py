@@ -14,6 +14,8 @@ import tempfile
 import unittest
 from array import array
 
+sys.dont_write_bytecode = True  # nothing is written into the source folders
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 ADDON = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.join(REPO, "build", "skinlab")
@@ -85,6 +87,30 @@ class BindingTest(unittest.TestCase):
         self.assertIn(ctx.simd, ("scalar", "AVX2"))
         ctx.close()
         ctx.close()  # twice is fine
+
+    def test_threads_share_one_context(self):
+        # Calls from several Python threads on one context wait for each other (never SKL_ERR_BUSY).
+        import threading
+        bind, _ = small_bind()
+        ctx = native.Context(2)
+        mats = array('f', identity() + translation(1.0, 0.0, 0.0))
+        want = list(bind.deform(ctx, 'DQS', mats))
+        errors, results = [], []
+
+        def work():
+            try:
+                for _ in range(200):
+                    results.append(list(bind.deform(ctx, 'DQS', mats)))
+            except Exception as ex:  # collected, asserted below
+                errors.append(ex)
+        threads = [threading.Thread(target=work) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        self.assertEqual(errors, [])
+        self.assertEqual(len(results), 800)
+        self.assertTrue(all(r == want for r in results))
 
     def test_bind_facts(self):
         bind, _ = small_bind()
@@ -261,7 +287,13 @@ def main():
     sys.path.insert(0, HERE)
     for name in sorted(os.listdir(HERE)):
         if name.startswith("test_") and name.endswith(".py"):
-            suite.addTests(loader.loadTestsFromName(name[:-3]))
+            mod = importlib.import_module(name[:-3])
+            suite.addTests(loader.loadTestsFromModule(mod))
+            # Plain test_* functions too (a file may be written to run standalone without unittest classes).
+            for attr in sorted(vars(mod)):
+                fn = getattr(mod, attr)
+                if attr.startswith("test_") and callable(fn) and not isinstance(fn, type):
+                    suite.addTest(unittest.FunctionTestCase(fn, description="%s.%s" % (name[:-3], attr)))
     result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
     failed = len(result.failures) + len(result.errors) + len(result.unexpectedSuccesses)
     passed = result.testsRun - failed - len(result.skipped)
