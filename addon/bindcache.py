@@ -41,6 +41,7 @@ class Entry:
         self.last_method = None
         # Status, shown by the panel and read by benchmarks through obj.skinlab.
         self.status = "Not bound yet"
+        self.warning = ""
         self.error = False
         self.n_vertices = 0
         self.n_bones = 0
@@ -140,6 +141,10 @@ def _read(e, obj, arm):
         raise SkinlabError("no vertex group of '%s' names a deform bone of '%s'" % (obj.name, arm.name))
     rest = gather.rest_positions(mesh)
     offsets, bones, weights = gather.influences(mesh, gmap)
+    # Blender deforms these bones by per-segment matrices; Skinlab by the bone's own matrix: say so.
+    bbones = [b.name for b in arm.data.bones if b.use_deform and b.bbone_segments > 1]
+    e.warning = ("B-Bone segments of %s are skinned as plain bones" % ", ".join("'%s'" % n for n in bbones[:3])
+                 + (" and %d more" % (len(bbones) - 3) if len(bbones) > 3 else "")) if bbones else ""
     changed = (bone_names != e.bone_names or rest != e.rest or offsets != e.offsets or bones != e.bones
                or weights != e.weights)
     e.bone_names, e.rest, e.offsets, e.bones, e.weights = bone_names, rest, offsets, bones, weights

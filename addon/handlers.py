@@ -73,7 +73,8 @@ def refresh(obj, depsgraph, force=False, written=None):
     entry.last_matrices, entry.last_method = matrices, method
     entry.last_ms = (time.perf_counter() - t0) * 1000.0
     entry.deform_count += 1
-    entry.set_status("Skinning %d vertices with %d bones (%s)" % (entry.n_vertices, entry.n_bones, method))
+    entry.set_status("Skinning %d vertices with %d bones (%s)" % (entry.n_vertices, entry.n_bones, method)
+                     + ("; " + entry.warning if entry.warning else ""))
     if written is not None:
         written.add(mesh.as_pointer())
     return True

@@ -186,6 +186,13 @@ class ErrorTest(unittest.TestCase):
         self.assertTrue(st["error"])
         self.assertIn("Make Single User", st["status"])
 
+    def test_bbone_segments_are_reported(self):
+        self.arm.data.bones["upper"].bbone_segments = 4
+        skinlab.add(self.obj, method='LBS')
+        st = skinlab.status(self.obj)
+        self.assertFalse(st["error"])
+        self.assertIn("B-Bone segments of 'upper'", st["status"])
+
     def test_vertex_count_change_rebinds(self):
         skinlab.add(self.obj, method='LBS')
         count = skinlab.status(self.obj)["bind_count"]
