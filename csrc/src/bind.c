@@ -94,6 +94,60 @@ static int invert_affine(double out[12], const double m[12])
     return 1;
 }
 
+/* The distinct (strongest bone, slot bone) pairs of the layout, by open addressing on a 32-bit key. A skin with
+ * more than SKL_MAX_PAIRS of them keeps no table (the kernels then sign per influence). */
+static int32_t build_pairs(skl_bind *b)
+{
+    const size_t cap = 2 * SKL_MAX_PAIRS; /* a power of two: 2^17 */
+    uint64_t *keys = malloc(cap * sizeof(uint64_t));
+    uint16_t *vals = malloc(cap * sizeof(uint16_t));
+    b->pairs = malloc((b->n_slots ? b->n_slots : 1) * sizeof(uint16_t));
+    b->pair_bones = malloc(2 * SKL_MAX_PAIRS * sizeof(uint16_t));
+    if (!keys || !vals || !b->pairs || !b->pair_bones) {
+        free(keys);
+        free(vals);
+        return SKL_ERR_OUT_OF_MEMORY;
+    }
+    memset(keys, 0xFF, cap * sizeof(uint64_t)); /* UINT64_MAX: empty (real keys fit 32 bits) */
+    size_t n_pairs = 0;
+    int overflow = 0;
+    for (size_t c = 0; c < b->n_chunks && !overflow; c++) {
+        const size_t k = b->chunk_k[c], base = b->chunk_base[c], nv8 = skl_round8(skl_chunk_vertices(b, c));
+        for (size_t i = 0; i < nv8 && !overflow; i++) {
+            const uint16_t b0 = b->bones[base + skl_slot(i, 0, k)];
+            for (size_t j = 0; j < k; j++) {
+                const size_t s = base + skl_slot(i, j, k);
+                const uint64_t key = (uint64_t)b0 << 16 | b->bones[s];
+                size_t h = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 47);
+                while (keys[h] != key && keys[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
+                if (keys[h] == UINT64_MAX) {
+                    if (n_pairs == SKL_MAX_PAIRS) {
+                        overflow = 1;
+                        break;
+                    }
+                    keys[h] = key;
+                    vals[h] = (uint16_t)n_pairs;
+                    b->pair_bones[2 * n_pairs] = b0;
+                    b->pair_bones[2 * n_pairs + 1] = b->bones[s];
+                    n_pairs++;
+                }
+                b->pairs[s] = vals[h];
+            }
+        }
+    }
+    free(keys);
+    free(vals);
+    if (overflow) {
+        free(b->pairs);
+        free(b->pair_bones);
+        b->pairs = NULL;
+        b->pair_bones = NULL;
+        n_pairs = 0;
+    }
+    b->n_pairs = n_pairs;
+    return SKL_OK;
+}
+
 static void bind_free(skl_bind *b)
 {
     if (!b) return;
@@ -101,6 +155,8 @@ static void bind_free(skl_bind *b)
     free(b->rest_nrm);
     free(b->weights);
     free(b->bones);
+    free(b->pairs);
+    free(b->pair_bones);
     free(b->chunk_k);
     free(b->chunk_base);
     free(b->rest);
@@ -282,14 +338,15 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
             if (count[v0 + i] > k) k = count[v0 + i];
         b->chunk_k[c] = k;
         b->chunk_base[c] = slots;
-        slots += nv * k;
+        slots += skl_round8(nv) * k;
     }
     b->n_slots = slots;
     b->n_influences = n_influences;
     b->weights = alloc_aligned(slots * sizeof(float));
     b->bones = alloc_aligned(slots * sizeof(uint16_t));
-    b->rest_pos = alloc_aligned((3 * n_vertices + 4) * sizeof(float));
-    if (rest_normals) b->rest_nrm = alloc_aligned((3 * n_vertices + 4) * sizeof(float));
+    const size_t n_vec = 3 * skl_round8(n_vertices) + 4; /* whole groups of 8, plus a 16-byte load's overhang */
+    b->rest_pos = alloc_aligned(n_vec * sizeof(float));
+    if (rest_normals) b->rest_nrm = alloc_aligned(n_vec * sizeof(float));
     if (!b->weights || !b->bones || !b->rest_pos || (rest_normals && !b->rest_nrm)) {
         free(count);
         free(kept);
@@ -301,20 +358,28 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
         size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c), k = b->chunk_k[c];
         float *w = b->weights + b->chunk_base[c];
         uint16_t *bo = b->bones + b->chunk_base[c];
-        for (size_t i = 0; i < nv; i++) {
-            size_t n = count[v0 + i];
+        for (size_t i = 0; i < skl_round8(nv); i++) {
+            /* lanes past the mesh's end (last group only) get the identity bone, so the 8-wide kernels see a
+             * valid vertex there; their results are never stored */
+            size_t n = i < nv ? count[v0 + i] : 0;
             for (size_t j = 0; j < k; j++) {
-                w[i * k + j] = j < n ? kept[src + j].weight : 0.0f;
-                bo[i * k + j] = j < n ? (uint16_t)kept[src + j].bone : 0;
+                size_t s_ = skl_slot(i, j, k);
+                w[s_] = j < n ? kept[src + j].weight : (i >= nv && j == 0) ? 1.0f : 0.0f;
+                bo[s_] = j < n ? (uint16_t)kept[src + j].bone : (i >= nv && j == 0) ? (uint16_t)n_bones : 0;
             }
             src += n;
         }
     }
     free(count);
     free(kept);
+    rc = build_pairs(b);
+    if (rc != SKL_OK) {
+        bind_free(b);
+        return rc;
+    }
 
     memcpy(b->rest_pos, rest_positions, 3 * n_vertices * sizeof(float));
-    memset(b->rest_pos + 3 * n_vertices, 0, 4 * sizeof(float));
+    memset(b->rest_pos + 3 * n_vertices, 0, (n_vec - 3 * n_vertices) * sizeof(float));
     if (rest_normals) {
         for (size_t v = 0; v < n_vertices; v++) {
             double x = rest_normals[3 * v], y = rest_normals[3 * v + 1], z = rest_normals[3 * v + 2];
@@ -324,11 +389,12 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
             b->rest_nrm[3 * v + 1] = (float)(y * r);
             b->rest_nrm[3 * v + 2] = (float)(z * r);
         }
-        memset(b->rest_nrm + 3 * n_vertices, 0, 4 * sizeof(float));
+        memset(b->rest_nrm + 3 * n_vertices, 0, (n_vec - 3 * n_vertices) * sizeof(float));
     }
 
-    size_t vec_bytes = (3 * n_vertices + 4) * sizeof(float);
+    size_t vec_bytes = n_vec * sizeof(float);
     b->memory_bytes = vec_bytes * (rest_normals ? 2u : 1u) + slots * (sizeof(float) + sizeof(uint16_t)) +
+                      (b->pairs ? slots * sizeof(uint16_t) + b->n_pairs * 2u * sizeof(uint16_t) : 0u) +
                       b->n_chunks * (1u + sizeof(size_t)) + (bone_rest ? 24u * n_bones * sizeof(double) : 0u);
     *out_bind = b;
     return SKL_OK;

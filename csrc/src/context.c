@@ -40,10 +40,12 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
     ctx->mats = alloc_table(n_tab * SKL_MAT_FLOATS);
     ctx->dqs = alloc_table(n_tab * SKL_DQ_FLOATS);
     ctx->scales = alloc_table(n_tab * SKL_MAT_FLOATS);
-    if (!ctx->mats || !ctx->dqs || !ctx->scales) {
+    ctx->pair_dqs = alloc_table((size_t)SKL_MAX_PAIRS * SKL_DQ_FLOATS);
+    if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs) {
         free(ctx->mats);
         free(ctx->dqs);
         free(ctx->scales);
+        free(ctx->pair_dqs);
         free(ctx);
         return SKL_ERR_OUT_OF_MEMORY;
     }
@@ -51,6 +53,7 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
         free(ctx->mats);
         free(ctx->dqs);
         free(ctx->scales);
+        free(ctx->pair_dqs);
         free(ctx);
         return SKL_ERR_THREADS;
     }
@@ -60,6 +63,7 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
         free(ctx->mats);
         free(ctx->dqs);
         free(ctx->scales);
+        free(ctx->pair_dqs);
         free(ctx);
         return rc;
     }
@@ -75,6 +79,7 @@ SKL_API void skl_context_destroy(skl_context *ctx)
     free(ctx->mats);
     free(ctx->dqs);
     free(ctx->scales);
+    free(ctx->pair_dqs);
     free(ctx);
 }
 
@@ -119,10 +124,14 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         int scaled = 0;
         rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
         if (rc != SKL_OK) return rc;
-        if (scaled) fn = nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar;
-        else fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
+        if (scaled) {
+            fn = nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar;
+        } else {
+            fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
+            if (avx2 && bind->pairs) skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
+        }
     }
-    skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, out_pos, out_nrm};
+    skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm};
     skl_pool_run(&ctx->pool, fn, &args, bind->n_chunks);
     return SKL_OK;
 }

@@ -16,6 +16,8 @@
 #define SKL_CHUNKS_PER_TASK 8u
 /* Floats one bone takes in the expanded per-call tables (4 columns x 4 floats, or a padded dual quaternion). */
 #define SKL_MAT_FLOATS 16u
+/* Most distinct (strongest bone, bone) pairs a bind keeps a sign table for (uint16 indices). */
+#define SKL_MAX_PAIRS 65536u
 #define SKL_DQ_FLOATS 8u
 /* Bounds on values derived per call for scaled DQS bones (scale matrix entries, dual parts): keeping them below
  * these keeps every later product in a vertex finite (see pose.c). */
@@ -29,10 +31,17 @@ struct skl_bind {
     size_t n_influences; /* kept influences (rest vertices count 0) */
     size_t n_slots;      /* influence slots in the layout, padding included */
     size_t memory_bytes;
-    float *rest_pos;     /* 3 * n_vertices + 4 (padding so a 16-byte load of the last vertex stays inside) */
+    float *rest_pos;     /* 3 * round8(n_vertices) + 4: whole groups of 8, and a 16-byte load of the last one stays inside */
     float *rest_nrm;     /* unit or zero rest normals, same size, or NULL */
-    float *weights;      /* n_slots: per chunk, vertex-major, k_c slots a vertex, sorted by weight descending */
+    float *weights;      /* n_slots: per chunk, groups of 8 vertices, in a group slot-major (see skl_slot);
+                          * a vertex's k_c slots sorted by weight descending, then bone ascending */
     uint16_t *bones;     /* n_slots: bone indices; n_bones is the identity bone (vertices at rest) */
+    /* DQS sign pairs: slot -> index of the pair (the vertex's strongest bone, this slot's bone). Per call each pair
+     * gets that bone's dual quaternion with the sign chosen against the strongest, so the AVX2 kernel blends without
+     * a dot product per influence. NULL when a skin has more than SKL_MAX_PAIRS pairs (then the kernel signs). */
+    uint16_t *pairs;     /* n_slots, or NULL */
+    uint16_t *pair_bones; /* n_pairs x 2: strongest bone, slot bone */
+    size_t n_pairs;
     uint8_t *chunk_k;    /* n_chunks: slots a vertex in this chunk */
     size_t *chunk_base;  /* n_chunks: first slot of the chunk */
     double *rest;        /* n_bones x 12: bone rest matrices (3x4 row-major), or NULL = identity */
@@ -45,6 +54,7 @@ typedef struct skl_kernel_args {
     const float *mats;   /* LBS: (n_bones+1) x 16, column layout c0 c1 c2 c3, 4th row 0 */
     const float *dqs;    /* DQS: (n_bones+1) x 8, real (w x y z) then dual (w x y z) */
     const float *scales; /* scaled DQS: (n_bones+1) x 16 column layout of each bone's scale matrix SC */
+    const float *pair_dqs; /* DQS with bind->pairs: n_pairs x 8, each pair's signed dual quaternion */
     float *out_pos;
     float *out_nrm; /* may be NULL */
 } skl_kernel_args;
@@ -77,6 +87,7 @@ struct skl_context {
     float *mats;   /* (SKL_MAX_BONES + 1) x 16, aligned */
     float *dqs;    /* (SKL_MAX_BONES + 1) x 8, aligned */
     float *scales; /* (SKL_MAX_BONES + 1) x 16, aligned */
+    float *pair_dqs; /* SKL_MAX_PAIRS x 8, aligned */
 };
 
 /* pool.c */
@@ -87,6 +98,8 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
 /* pose.c: per-call bone tables. Return SKL_OK or an error (nothing written to the caller). */
 int32_t skl_validate_matrices(const float *m, size_t n_bones);
 void skl_pose_lbs(float *mats, const float *m, size_t n_bones);
+/* Each sign pair's dual quaternion, signed against its strongest bone's (after skl_pose_dqs). */
+void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bind);
 /* Fills dqs (and scales, for every bone) and sets *any_scaled when some bone needs the scale split. */
 int32_t skl_pose_dqs(float *dqs, float *scales, int *any_scaled, const float *m, const struct skl_bind *bind);
 
@@ -104,6 +117,18 @@ void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
+ * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */
+static inline size_t skl_slot(size_t i, size_t j, size_t k)
+{
+    return (i >> 3) * 8u * k + j * 8u + (i & 7u);
+}
+
+static inline size_t skl_round8(size_t n)
+{
+    return (n + 7u) & ~(size_t)7u;
+}
 
 /* Vertices in chunk c. */
 static inline size_t skl_chunk_vertices(const struct skl_bind *b, size_t c)

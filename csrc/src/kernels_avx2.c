@@ -1,9 +1,294 @@
-/* kernels_avx2.c - AVX2/FMA kernels. First step: not written yet, so the CPU check says no and the context
- * always takes the scalar kernels. */
+/* kernels_avx2.c - AVX2/FMA kernels. Compiled with plain flags: only these functions carry the target attribute, so
+ * the library still loads and runs (scalar) on a CPU without AVX2; the context picks these at run time.
+ * LBS blends one vertex at a time: a bone is 4 columns of 4 floats, so a 256-bit FMA with a broadcast weight
+ * blends two columns. DQS and the LBS normals work on groups of 8 vertices, one vertex a lane (structure of
+ * arrays): the bind lays a group's slots out slot-major, and 8 bones' dual quaternions are transposed in registers.
+ * The 3 floats of a result go out as one 16-byte store whose 4th lane lands on the next vertex (rewritten right
+ * after), except for a chunk's last vertex, which another thread's chunk may follow. */
 #include "internal.h"
 
-int skl_cpu_has_avx2(void) { return 0; }
-void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { skl_lbs_scalar(a, c0, c1); }
-void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { skl_lbs_n_scalar(a, c0, c1); }
-void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { skl_dqs_scalar(a, c0, c1); }
-void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { skl_dqs_n_scalar(a, c0, c1); }
+#include <immintrin.h>
+
+#define AVX2 __attribute__((target("avx2,fma")))
+#define AVX2_INLINE static inline __attribute__((always_inline, target("avx2,fma")))
+
+int skl_cpu_has_avx2(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+/* xyz of r to o; the full 16-byte store when the 4th float may be clobbered. */
+AVX2_INLINE void store3(float *o, __m128 r, int full)
+{
+    if (full) {
+        _mm_storeu_ps(o, r);
+    } else {
+        _mm_storel_pi((__m64 *)(void *)o, r);
+        _mm_store_ss(o + 2, _mm_movehl_ps(r, r));
+    }
+}
+
+/* 8x8 transpose: on return r[e] lane l = input r[l] lane e. */
+AVX2_INLINE void transpose8(__m256 r[8])
+{
+    __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    __m256 u0 = _mm256_shuffle_ps(t0, t2, 0x44), u1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+    __m256 u2 = _mm256_shuffle_ps(t1, t3, 0x44), u3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+    __m256 u4 = _mm256_shuffle_ps(t4, t6, 0x44), u5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+    __m256 u6 = _mm256_shuffle_ps(t5, t7, 0x44), u7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+    r[0] = _mm256_permute2f128_ps(u0, u4, 0x20);
+    r[1] = _mm256_permute2f128_ps(u1, u5, 0x20);
+    r[2] = _mm256_permute2f128_ps(u2, u6, 0x20);
+    r[3] = _mm256_permute2f128_ps(u3, u7, 0x20);
+    r[4] = _mm256_permute2f128_ps(u0, u4, 0x31);
+    r[5] = _mm256_permute2f128_ps(u1, u5, 0x31);
+    r[6] = _mm256_permute2f128_ps(u2, u6, 0x31);
+    r[7] = _mm256_permute2f128_ps(u3, u7, 0x31);
+}
+
+/* xyz of 8 consecutive vertices into x, y, z (lane l = vertex l). Reads 4 floats past vertex 7 (the bind pads). */
+AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z)
+{
+    __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
+    __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 3)), _mm_loadu_ps(p + 15), 1);
+    __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 6)), _mm_loadu_ps(p + 18), 1);
+    __m256 r3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 9)), _mm_loadu_ps(p + 21), 1);
+    __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+    __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+    *x = _mm256_shuffle_ps(t0, t2, 0x44);
+    *y = _mm256_shuffle_ps(t0, t2, 0xEE);
+    *z = _mm256_shuffle_ps(t1, t3, 0x44);
+}
+
+/* The first n (1..8) vertices of x, y, z to o, in vertex order so each 16-byte store's overhang is rewritten by
+ * the next; more: whether the chunk goes on after this group (then vertex 7 may overhang too). */
+AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more)
+{
+    __m256 t0 = _mm256_unpacklo_ps(x, y), t1 = _mm256_unpackhi_ps(x, y);
+    __m256 t2 = _mm256_unpacklo_ps(z, z), t3 = _mm256_unpackhi_ps(z, z);
+    __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+    __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+    __m128 v[8] = {_mm256_castps256_ps128(r0), _mm256_castps256_ps128(r1), _mm256_castps256_ps128(r2),
+                   _mm256_castps256_ps128(r3), _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
+                   _mm256_extractf128_ps(r2, 1), _mm256_extractf128_ps(r3, 1)};
+    if (n == 8) {
+        for (int l = 0; l < 7; l++) _mm_storeu_ps(o + 3 * l, v[l]);
+        store3(o + 21, v[7], more);
+    } else {
+        for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
+    }
+}
+
+/* Unit vector or zero, as store_unit in the scalar kernels: scale by the largest component, then normalise (true
+ * division and square root, so a unit rest normal comes back unchanged). */
+AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m256 *oz)
+{
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+    const __m256 tiny = _mm256_set1_ps(1e-30f), one = _mm256_set1_ps(1.0f);
+    __m256 m = _mm256_max_ps(_mm256_and_ps(x, abs_mask), _mm256_max_ps(_mm256_and_ps(y, abs_mask),
+                                                                       _mm256_and_ps(z, abs_mask)));
+    __m256 ok = _mm256_cmp_ps(m, tiny, _CMP_GT_OQ);
+    __m256 s = _mm256_div_ps(one, _mm256_max_ps(m, tiny));
+    x = _mm256_mul_ps(x, s);
+    y = _mm256_mul_ps(y, s);
+    z = _mm256_mul_ps(z, s);
+    __m256 l2 = _mm256_fmadd_ps(z, z, _mm256_fmadd_ps(y, y, _mm256_mul_ps(x, x)));
+    __m256 il = _mm256_and_ps(_mm256_div_ps(one, _mm256_sqrt_ps(l2)), ok);
+    *oy = _mm256_mul_ps(y, il);
+    *oz = _mm256_mul_ps(z, il);
+    return _mm256_mul_ps(x, il);
+}
+
+AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
+{
+    const skl_bind *b = a->bind;
+    const __m256i lo_hi = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
+    const __m256i zz = _mm256_set1_epi32(2);
+    const __m256 ones = _mm256_set1_ps(1.0f);
+    for (size_t c = c0; c < c1; c++) {
+        const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        if (!with_normals) {
+            /* positions only: blend and apply one vertex at a time */
+            for (size_t i = 0; i < nv; i++) {
+                const float *w = wc + skl_slot(i, 0, k);
+                const uint16_t *bo = bc + skl_slot(i, 0, k);
+                __m256 s01 = _mm256_setzero_ps(), s23 = _mm256_setzero_ps();
+                for (size_t j = 0; j < k; j++) {
+                    const float *M = a->mats + SKL_MAT_FLOATS * bo[8 * j];
+                    const __m256 wj = _mm256_broadcast_ss(w + 8 * j);
+                    s01 = _mm256_fmadd_ps(wj, _mm256_load_ps(M), s01);
+                    s23 = _mm256_fmadd_ps(wj, _mm256_load_ps(M + 8), s23);
+                }
+                const __m128 p = _mm_loadu_ps(b->rest_pos + 3 * (v0 + i));
+                const __m256 pp = _mm256_insertf128_ps(_mm256_castps128_ps256(p), p, 1);
+                const __m256 xy = _mm256_permutevar_ps(pp, lo_hi);
+                const __m256 z1 = _mm256_blend_ps(_mm256_permutevar_ps(pp, zz), ones, 0xF0);
+                const __m256 s = _mm256_fmadd_ps(s01, xy, _mm256_mul_ps(s23, z1));
+                store3(a->out_pos + 3 * (v0 + i), _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps(s, 1)),
+                       i + 1 < nv);
+            }
+            continue;
+        }
+        /* Two passes over the chunk: all blends first (short dependency chains), then the per-group tails,
+         * which are independent of each other, so the core overlaps them. */
+        __m256 A01s[SKL_CHUNK], A23s[SKL_CHUNK];
+        for (size_t i = 0; i < skl_round8(nv); i++) { /* lanes past the end hold the identity bone */
+            const float *w = wc + skl_slot(i, 0, k);
+            const uint16_t *bo = bc + skl_slot(i, 0, k);
+            __m256 s01 = _mm256_setzero_ps(), s23 = _mm256_setzero_ps();
+            for (size_t j = 0; j < k; j++) {
+                const float *M = a->mats + SKL_MAT_FLOATS * bo[8 * j];
+                const __m256 wj = _mm256_broadcast_ss(w + 8 * j);
+                s01 = _mm256_fmadd_ps(wj, _mm256_load_ps(M), s01);
+                s23 = _mm256_fmadd_ps(wj, _mm256_load_ps(M + 8), s23);
+            }
+            A01s[i] = s01;
+            A23s[i] = s23;
+        }
+        for (size_t g = 0; g < nv; g += 8) {
+            const size_t ng = nv - g < 8 ? nv - g : 8;
+            __m256 *A01 = A01s + g, *A23 = A23s + g;
+            const size_t v = v0 + g;
+            /* columns to lanes: A01 -> c0x c0y c0z - c1x c1y c1z -, A23 -> c2x c2y c2z - tx ty tz - */
+            transpose8(A01);
+            transpose8(A23);
+            __m256 px, py, pz, nx, ny, nz;
+            load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
+            load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
+            const __m256 ox = _mm256_fmadd_ps(A01[0], px, _mm256_fmadd_ps(A01[4], py, _mm256_fmadd_ps(A23[0], pz, A23[4])));
+            const __m256 oy = _mm256_fmadd_ps(A01[1], px, _mm256_fmadd_ps(A01[5], py, _mm256_fmadd_ps(A23[1], pz, A23[5])));
+            const __m256 oz = _mm256_fmadd_ps(A01[2], px, _mm256_fmadd_ps(A01[6], py, _mm256_fmadd_ps(A23[2], pz, A23[6])));
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
+            /* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns */
+            const __m256 a0x = A01[0], a0y = A01[1], a0z = A01[2], a1x = A01[4], a1y = A01[5], a1z = A01[6];
+            const __m256 a2x = A23[0], a2y = A23[1], a2z = A23[2];
+            const __m256 c12x = _mm256_fmsub_ps(a1y, a2z, _mm256_mul_ps(a1z, a2y));
+            const __m256 c12y = _mm256_fmsub_ps(a1z, a2x, _mm256_mul_ps(a1x, a2z));
+            const __m256 c12z = _mm256_fmsub_ps(a1x, a2y, _mm256_mul_ps(a1y, a2x));
+            const __m256 c20x = _mm256_fmsub_ps(a2y, a0z, _mm256_mul_ps(a2z, a0y));
+            const __m256 c20y = _mm256_fmsub_ps(a2z, a0x, _mm256_mul_ps(a2x, a0z));
+            const __m256 c20z = _mm256_fmsub_ps(a2x, a0y, _mm256_mul_ps(a2y, a0x));
+            const __m256 c01x = _mm256_fmsub_ps(a0y, a1z, _mm256_mul_ps(a0z, a1y));
+            const __m256 c01y = _mm256_fmsub_ps(a0z, a1x, _mm256_mul_ps(a0x, a1z));
+            const __m256 c01z = _mm256_fmsub_ps(a0x, a1y, _mm256_mul_ps(a0y, a1x));
+            const __m256 rx = _mm256_fmadd_ps(nx, c12x, _mm256_fmadd_ps(ny, c20x, _mm256_mul_ps(nz, c01x)));
+            const __m256 ry = _mm256_fmadd_ps(nx, c12y, _mm256_fmadd_ps(ny, c20y, _mm256_mul_ps(nz, c01y)));
+            const __m256 rz = _mm256_fmadd_ps(nx, c12z, _mm256_fmadd_ps(ny, c20z, _mm256_mul_ps(nz, c01z)));
+            __m256 uy, uz;
+            const __m256 ux = unit_or_zero8(rx, ry, rz, &uy, &uz);
+            store_soa3(a->out_nrm + 3 * v, ux, uy, uz, ng, g + 8 < nv);
+        }
+    }
+}
+
+/* Real (off 0) or dual (off 4) parts of the dual quaternions of the bones idx[0..7] into 4 registers, one a
+ * component, lane l = bone idx[l]. */
+AVX2_INLINE void load_half(const float *dqs, const uint16_t *idx, int off, __m256 out[4])
+{
+    __m256 r[4];
+    for (int l = 0; l < 4; l++)
+        r[l] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(dqs + SKL_DQ_FLOATS * idx[l] + off)),
+                                    _mm_load_ps(dqs + SKL_DQ_FLOATS * idx[l + 4] + off), 1);
+    __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    out[0] = _mm256_shuffle_ps(t0, t2, 0x44);
+    out[1] = _mm256_shuffle_ps(t0, t2, 0xEE);
+    out[2] = _mm256_shuffle_ps(t1, t3, 0x44);
+    out[3] = _mm256_shuffle_ps(t1, t3, 0xEE);
+}
+
+AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
+{
+    const skl_bind *b = a->bind;
+    const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
+    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
+    for (size_t c = c0; c < c1; c++) {
+        const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        const uint16_t *pc = b->pairs ? b->pairs + b->chunk_base[c] : NULL;
+        for (size_t g = 0; g < nv; g += 8) {
+            const size_t ng = nv - g < 8 ? nv - g : 8;
+            const float *w = wc + g * k;
+            const uint16_t *bo = bc + g * k;
+            __m256 acc[8];
+            if (pc) {
+                /* Pre-signed per pair: one FMA a slot and lane, like LBS; lanes to registers at the end. */
+                const uint16_t *pg = pc + g * k;
+                for (size_t l = 0; l < 8; l++) {
+                    __m256 s8 = _mm256_setzero_ps();
+                    for (size_t j = 0; j < k; j++)
+                        s8 = _mm256_fmadd_ps(_mm256_broadcast_ss(w + 8 * j + l),
+                                             _mm256_load_ps(a->pair_dqs + SKL_DQ_FLOATS * pg[8 * j + l]), s8);
+                    acc[l] = s8;
+                }
+                transpose8(acc);
+            } else {
+                /* Slot by slot, real parts then dual parts: 4 lanes' halves paired with the other 4's, transposed
+                 * in registers (few live registers: 8 accumulators, 4 components). */
+                __m256 q0[4];
+                load_half(a->dqs, bo, 0, q0);
+                const __m256 ws0 = _mm256_loadu_ps(w);
+                for (int e = 0; e < 4; e++) acc[e] = _mm256_mul_ps(ws0, q0[e]);
+                {
+                    __m256 d[4];
+                    load_half(a->dqs, bo, 4, d);
+                    for (int e = 0; e < 4; e++) acc[4 + e] = _mm256_mul_ps(ws0, d[e]);
+                }
+                for (size_t j = 1; j < k; j++) {
+                    __m256 d[4];
+                    load_half(a->dqs, bo + 8 * j, 0, d);
+                    /* sign against the strongest influence, the dot summed (0+2)+(1+3) as the scalar kernel does */
+                    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d[0], q0[0]), _mm256_mul_ps(d[2], q0[2])),
+                                                     _mm256_add_ps(_mm256_mul_ps(d[1], q0[1]), _mm256_mul_ps(d[3], q0[3])));
+                    const __m256 ws = _mm256_xor_ps(_mm256_loadu_ps(w + 8 * j),
+                                                    _mm256_and_ps(_mm256_cmp_ps(dot, zero, _CMP_LT_OQ), sign));
+                    for (int e = 0; e < 4; e++) acc[e] = _mm256_fmadd_ps(ws, d[e], acc[e]);
+                    load_half(a->dqs, bo + 8 * j, 4, d);
+                    for (int e = 0; e < 4; e++) acc[4 + e] = _mm256_fmadd_ps(ws, d[e], acc[4 + e]);
+                }
+            }
+            const __m256 W = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
+            const __m256 EW = acc[4], EX = acc[5], EY = acc[6], EZ = acc[7];
+            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
+            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+            const size_t v = v0 + g;
+            __m256 px, py, pz;
+            load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
+            /* p' = p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v */
+            const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
+            const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
+            const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
+            const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
+            const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
+            const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
+            store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
+                       _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
+            if (with_normals) {
+                __m256 nx, ny, nz;
+                load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
+                const __m256 tx = _mm256_fmadd_ps(W, nx, _mm256_fmsub_ps(Y, nz, _mm256_mul_ps(Z, ny)));
+                const __m256 ty = _mm256_fmadd_ps(W, ny, _mm256_fmsub_ps(Z, nx, _mm256_mul_ps(X, nz)));
+                const __m256 tz = _mm256_fmadd_ps(W, nz, _mm256_fmsub_ps(X, ny, _mm256_mul_ps(Y, nx)));
+                const __m256 sx = _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty));
+                const __m256 sy = _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz));
+                const __m256 sz = _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx));
+                store_soa3(a->out_nrm + 3 * v, _mm256_fmadd_ps(inv2, sx, nx), _mm256_fmadd_ps(inv2, sy, ny),
+                           _mm256_fmadd_ps(inv2, sz, nz), ng, g + 8 < nv);
+            }
+        }
+    }
+}
+
+AVX2 void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chunks(a, c0, c1, 0); }
+AVX2 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chunks(a, c0, c1, 1); }
+AVX2 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 0); }
+AVX2 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 1); }

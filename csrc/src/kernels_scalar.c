@@ -39,13 +39,16 @@ ALWAYS_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
     const skl_bind *b = a->bind;
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
-        const float *w = b->weights + b->chunk_base[c];
-        const uint16_t *bo = b->bones + b->chunk_base[c];
-        for (size_t i = 0; i < nv; i++, w += k, bo += k) {
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        for (size_t i = 0; i < nv; i++) {
+            /* this vertex's slots are 8 apart (see skl_slot) */
+            const float *w = wc + skl_slot(i, 0, k);
+            const uint16_t *bo = bc + skl_slot(i, 0, k);
             float A[16] = {0};
             for (size_t j = 0; j < k; j++) {
-                const float *M = a->mats + SKL_MAT_FLOATS * bo[j];
-                const float wj = w[j];
+                const float *M = a->mats + SKL_MAT_FLOATS * bo[8 * j];
+                const float wj = w[8 * j];
                 for (int e = 0; e < 16; e++) A[e] += wj * M[e];
             }
             const size_t v = v0 + i;
@@ -68,9 +71,9 @@ ALWAYS_INLINE void dq_blend(float acc[8], const float *dqs, const float *w, cons
     const float r0 = q0[0], r1 = q0[1], r2 = q0[2], r3 = q0[3];
     for (int e = 0; e < 8; e++) acc[e] = 0.0f;
     for (size_t j = 0; j < k; j++) {
-        const float *D = dqs + SKL_DQ_FLOATS * bo[j];
-        const float d = D[0] * r0 + D[1] * r1 + D[2] * r2 + D[3] * r3;
-        const float s = d < 0.0f ? -w[j] : w[j];
+        const float *D = dqs + SKL_DQ_FLOATS * bo[8 * j];
+        const float d = (D[0] * r0 + D[2] * r2) + (D[1] * r1 + D[3] * r3); /* the AVX2 kernel's order */
+        const float s = d < 0.0f ? -w[8 * j] : w[8 * j];
         for (int e = 0; e < 8; e++) acc[e] += s * D[e];
     }
 }
@@ -116,9 +119,12 @@ ALWAYS_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
     const skl_bind *b = a->bind;
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
-        const float *w = b->weights + b->chunk_base[c];
-        const uint16_t *bo = b->bones + b->chunk_base[c];
-        for (size_t i = 0; i < nv; i++, w += k, bo += k) {
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        for (size_t i = 0; i < nv; i++) {
+            /* this vertex's slots are 8 apart (see skl_slot) */
+            const float *w = wc + skl_slot(i, 0, k);
+            const uint16_t *bo = bc + skl_slot(i, 0, k);
             float acc[8];
             dq_blend(acc, a->dqs, w, bo, k);
             const float inv2 = dq_inv2(acc);
@@ -137,16 +143,19 @@ ALWAYS_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t
     const skl_bind *b = a->bind;
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
-        const float *w = b->weights + b->chunk_base[c];
-        const uint16_t *bo = b->bones + b->chunk_base[c];
-        for (size_t i = 0; i < nv; i++, w += k, bo += k) {
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        for (size_t i = 0; i < nv; i++) {
+            /* this vertex's slots are 8 apart (see skl_slot) */
+            const float *w = wc + skl_slot(i, 0, k);
+            const uint16_t *bo = bc + skl_slot(i, 0, k);
             const size_t v = v0 + i;
             const float *p = b->rest_pos + 3 * v;
             const float *q0 = a->dqs + SKL_DQ_FLOATS * bo[0];
             float acc[8] = {0}, S[16] = {0};
             for (size_t j = 0; j < k; j++) {
-                const float *D = a->dqs + SKL_DQ_FLOATS * bo[j];
-                const float *C = a->scales + SKL_MAT_FLOATS * bo[j];
+                const float *D = a->dqs + SKL_DQ_FLOATS * bo[8 * j];
+                const float *C = a->scales + SKL_MAT_FLOATS * bo[8 * j];
                 float d[3];
                 for (int r = 0; r < 3; r++) d[r] = C[r] * p[0] + C[4 + r] * p[1] + C[8 + r] * p[2] + C[12 + r] - p[r];
                 /* 0.5 * q * (0, d) */
@@ -154,15 +163,15 @@ ALWAYS_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t
                 const float hx = 0.5f * (D[0] * d[0] + D[2] * d[2] - D[3] * d[1]);
                 const float hy = 0.5f * (D[0] * d[1] + D[3] * d[0] - D[1] * d[2]);
                 const float hz = 0.5f * (D[0] * d[2] + D[1] * d[1] - D[2] * d[0]);
-                const float dot = D[0] * q0[0] + D[1] * q0[1] + D[2] * q0[2] + D[3] * q0[3];
-                const float s = dot < 0.0f ? -w[j] : w[j];
+                const float dot = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
+                const float s = dot < 0.0f ? -w[8 * j] : w[8 * j];
                 for (int e = 0; e < 4; e++) acc[e] += s * D[e];
                 acc[4] += s * (D[4] + hw);
                 acc[5] += s * (D[5] + hx);
                 acc[6] += s * (D[6] + hy);
                 acc[7] += s * (D[7] + hz);
                 if (with_normals)
-                    for (int e = 0; e < 12; e++) S[e] += w[j] * C[e];
+                    for (int e = 0; e < 12; e++) S[e] += w[8 * j] * C[e];
             }
             const float inv2 = dq_inv2(acc);
             dq_apply(a->out_pos + 3 * v, acc, p, inv2);

@@ -310,3 +310,16 @@ int32_t skl_pose_dqs(float *dqs, float *scales, int *any_scaled, const float *m,
     *any_scaled = scaled_any;
     return SKL_OK;
 }
+
+void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bind)
+{
+    for (size_t p = 0; p < bind->n_pairs; p++) {
+        const float *q0 = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p];
+        const float *D = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p + 1];
+        /* the same dot, summed in the same order, as the kernels that sign per influence */
+        const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
+        const float s = d < 0.0f ? -1.0f : 1.0f;
+        float *o = pair_dqs + SKL_DQ_FLOATS * p;
+        for (int e = 0; e < 8; e++) o[e] = s * D[e];
+    }
+}

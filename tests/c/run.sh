@@ -21,7 +21,7 @@ check_summary() {
 run_plain() {
   echo "== C tests (plain)"
   make -s -C csrc -j2 lib test
-  build/tests/test_skinlab | tee "$OUT/plain.log"
+  build/tests/test_skinlab 2>&1 | tee "$OUT/plain.log"
   check_summary "$OUT/plain.log"
 }
 
@@ -30,7 +30,7 @@ run_asan() {
   make -s -C csrc -j2 test-asan
   ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-    build/tests/test_skinlab_asan | tee "$OUT/asan.log"
+    build/tests/test_skinlab_asan 2>&1 | tee "$OUT/asan.log"
   check_summary "$OUT/asan.log"
 }
 
@@ -38,7 +38,7 @@ run_valgrind() {
   echo "== C tests (valgrind memcheck)"
   make -s -C csrc -j2 lib test
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
-    build/tests/test_skinlab | tee "$OUT/valgrind.log"
+    build/tests/test_skinlab 2>&1 | tee "$OUT/valgrind.log"
   check_summary "$OUT/valgrind.log"
 }
 

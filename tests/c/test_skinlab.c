@@ -636,6 +636,34 @@ static void test_scalar_and_simd_agree(void)
     mesh_free(&m);
 }
 
+/* A skin with more distinct (strongest bone, bone) pairs than the DQS sign table holds still agrees. */
+static void test_many_bone_pairs_agree(void)
+{
+    mesh m;
+    make_random(&m, 60000, 2000, 5); /* about 120k pairs: over SKL_MAX_PAIRS */
+    skl_bind *b = bind_mesh(&m, NULL);
+    skl_context *cs = new_ctx(2, SKL_CONTEXT_FORCE_SCALAR), *cv = new_ctx(2, 0);
+    float *mats = malloc(2000 * 12 * sizeof(float));
+    random_rigid(mats, 2000, 3.0f);
+    float *p1 = alloc_out(m.n), *n1 = alloc_out(m.n), *p2 = alloc_out(m.n), *n2 = alloc_out(m.n);
+    for (int method = 0; method < 2; method++) {
+        CHECK_RC(skl_deform(cs, b, method, mats, 2000, p1, n1, m.n), SKL_OK);
+        CHECK_RC(skl_deform(cv, b, method, mats, 2000, p2, n2, m.n), SKL_OK);
+        double e = 0;
+        for (size_t i = 0; i < 3 * m.n; i++) e = fmax(e, fmax(fabs(p1[i] - p2[i]), fabs(n1[i] - n2[i])));
+        CHECK(e < 1e-5);
+    }
+    free(mats);
+    free(p1);
+    free(n1);
+    free(p2);
+    free(n2);
+    skl_context_destroy(cs);
+    skl_context_destroy(cv);
+    skl_bind_destroy(b);
+    mesh_free(&m);
+}
+
 /* LBS normals under non-uniform scale follow the inverse transpose, blended ones the blended matrix's. */
 static void test_lbs_nonuniform_scale_normals(void)
 {
@@ -1211,7 +1239,7 @@ typedef struct busy_arg {
     float *op;
     size_t n;
     volatile int stop;
-    int errors;
+    int errors, ok;
 } busy_arg;
 
 static void *busy_worker(void *p)
@@ -1219,7 +1247,8 @@ static void *busy_worker(void *p)
     busy_arg *a = p;
     while (!a->stop) {
         int32_t rc = skl_deform(a->ctx, a->b, SKL_METHOD_DQS, a->mats, 2, a->op, NULL, a->n);
-        if (rc != SKL_OK && rc != SKL_ERR_BUSY) a->errors++;
+        if (rc == SKL_OK) a->ok++;
+        else if (rc != SKL_ERR_BUSY) a->errors++;
     }
     return NULL;
 }
@@ -1233,7 +1262,7 @@ static void test_busy_on_concurrent_call(void)
     float mats[24], z[3] = {0, 0, 1}, o[3] = {0, 0, 0};
     mat_identity(mats);
     mat_rotation(mats + 12, z, 1.0f, o, NULL);
-    busy_arg a = {ctx, b, mats, alloc_out(m.n), m.n, 0, 0};
+    busy_arg a = {ctx, b, mats, alloc_out(m.n), m.n, 0, 0, 0};
     float *mine = alloc_out(m.n), *ref = alloc_out(m.n);
     pthread_t th;
     CHECK(pthread_create(&th, NULL, busy_worker, &a) == 0);
@@ -1258,8 +1287,8 @@ static void test_busy_on_concurrent_call(void)
     CHECK_RC(skl_deform(c2, b, SKL_METHOD_DQS, mats, 2, ref, NULL, m.n), SKL_OK);
     CHECK_RC(skl_deform(ctx, b, SKL_METHOD_DQS, mats, 2, mine, NULL, m.n), SKL_OK);
     CHECK(memcmp(ref, mine, 3 * m.n * sizeof(float)) == 0);
-    CHECK(memcmp(ref, a.op, 3 * m.n * sizeof(float)) == 0);
-    printf("     (%d busy, %d ok calls on the main thread)\n", busy, ok);
+    if (a.ok > 0) CHECK(memcmp(ref, a.op, 3 * m.n * sizeof(float)) == 0);
+    printf("     (main thread: %d busy, %d ok calls; other thread: %d ok)\n", busy, ok, a.ok);
     free(a.op);
     free(mine);
     free(ref);
@@ -1309,6 +1338,7 @@ int main(int argc, char **argv)
     RUN(test_low_weight_stays_at_rest);
     RUN(test_max_influences_truncates);
     RUN(test_scalar_and_simd_agree);
+    RUN(test_many_bone_pairs_agree);
     RUN(test_lbs_nonuniform_scale_normals);
     RUN(test_dqs_scaled_matches_reference);
     RUN(test_dqs_single_scaled_bone_is_exact);
