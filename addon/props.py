@@ -45,7 +45,7 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
                                             get=_entry_value("last_ms", 0.0),
                                             description="Pose read + skinning + attribute write, in milliseconds")
     deform_count: bpy.props.IntProperty(name="Deforms", get=_entry_value("deform_count", 0),
-                                        description="Deformations written since the bind was made")
+                                        description="Deformations written in this session")
 
 
 def _threads_changed(self, context):

@@ -15,7 +15,7 @@ import unittest  # noqa: E402
 from array import array  # noqa: E402
 
 import bpy  # noqa: E402
-from mathutils import Euler, Matrix, Quaternion, Vector  # noqa: E402,F401
+from mathutils import Quaternion  # noqa: E402
 
 
 def clear_scene():

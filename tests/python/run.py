@@ -50,7 +50,7 @@ def rotation_z(angle, pivot=(0.0, 0.0, 0.0)):
 
 
 def small_bind(n_bones=2):
-    """Five vertices: bone 0 only; bone 1 only; half and half; no weight (stays put); bone 1 at 0.25 (normalised to 1)."""
+    """Five vertices: bone 0 only; bone 1 only; half and half; no weight (stays put); bone 1 at 0.25 (normalised)."""
     rest = array('f', [1.0, 0.0, 0.0,  2.0, 0.0, 0.0,  3.0, 0.0, 0.0,  4.0, 0.0, 0.0,  5.0, 1.0, 0.0])
     offsets = native.uint_array([0, 1, 2, 4, 4, 5])
     bones = native.uint_array([0, 1, 0, 1, 1])
