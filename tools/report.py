@@ -338,8 +338,8 @@ IMAGES = (
                           '--resolution', '220x150'], 'The arm, forearm twisted 180 degrees: LBS collapses to a '
                                                      'candy wrapper, DQS keeps the radius.'),
     ('arm_bend120.png', ['--input', 'arm', '--bend', '120', '--closeup', 'auto', '--methods', 'lbs,dqs,heat',
-                         '--resolution', '220x150'], 'The arm, elbow bent 120 degrees: LBS loses volume inside '
-                                                    'the elbow, DQS bulges outward a little.'),
+                         '--resolution', '220x150'], 'The arm, elbow bent 120 degrees: LBS creases and loses '
+                                                    'volume inside the elbow, DQS keeps it (table below).'),
     ('cesiumman_elbow_twist180.png', ['--input', os.path.join(REPO, 'data', 'gltf', 'CesiumMan.glb'), '--twist',
                                       '180', '--closeup', 'auto', '--azimuth', '0', '--methods', 'lbs,dqs,heat',
                                       '--resolution', '180x150'],
