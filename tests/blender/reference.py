@@ -130,7 +130,8 @@ def build_tube_rig(name="Tube", n_bones=4, rings=24, sides=12, length=4.0, radiu
     """A tube along +Z bound to a chain of N bones with smooth two- and three-bone weights; returns (mesh, armature).
 
     Made from nothing (bpy.data only) so the test owns every number: vertex groups in an order that is not the bone
-    order, weights that do not sum to 1, one group for a non-deform bone (must be ignored)."""
+    order, weights that do not sum to 1, groups for a non-deform bone and for no bone (both ignored), a vertex with no
+    deform weight and one whose weights sum to 5e-5 (both stay at rest)."""
     arm_data = bpy.data.armatures.new(name + "Arm")
     arm = bpy.data.objects.new(name + "Arm", arm_data)
     bpy.context.scene.collection.objects.link(arm)
@@ -171,6 +172,7 @@ def build_tube_rig(name="Tube", n_bones=4, rings=24, sides=12, length=4.0, radiu
     for b in reversed(range(n_bones)):  # groups in reverse bone order
         groups[b] = obj.vertex_groups.new(name="B%d" % b)
     helper_group = obj.vertex_groups.new(name="Helper")
+    stray = obj.vertex_groups.new(name="NoSuchBone")  # a group without a bone: ignored
     for i, (x, y, z) in enumerate(verts):
         t = z / seg - 0.5  # position along the chain in bone units, bone centres at integers
         for b in range(n_bones):
@@ -181,6 +183,12 @@ def build_tube_rig(name="Tube", n_bones=4, rings=24, sides=12, length=4.0, radiu
                 groups[b].add([i], w * (0.8 + 0.2 * (i % 3)), 'REPLACE')  # unnormalised on purpose
         if i % 5 == 0:
             helper_group.add([i], 0.7, 'REPLACE')
+        if i % 7 == 0:
+            stray.add([i], 0.5, 'REPLACE')
+    # Edge cases Blender leaves at rest: no deform weight at all, and a weight sum at or below 1e-4.
+    for g in groups.values():
+        g.remove([0, 1])
+    groups[0].add([1], 5e-5, 'REPLACE')
     mod = obj.modifiers.new("Armature", 'ARMATURE')
     mod.object = arm
     return obj, arm
@@ -239,7 +247,7 @@ def skinlab_frames(skinlab, obj, arm, frames, method):
     for f in frames:
         bpy.context.scene.frame_set(f)
         by_mod.append(evaluated_positions(obj))
-        by_api.append(skinlab.deform(obj, depsgraph=bpy.context.evaluated_depsgraph_get(), method=method))
+        by_api.append(skinlab.deform(obj, method=method))  # as a script calls it: its own depsgraph
     skinlab.remove(obj)
     return by_mod, by_api
 
