@@ -124,12 +124,12 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         int scaled = 0;
         rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
         if (rc != SKL_OK) return rc;
-        if (scaled) {
-            fn = nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar;
-        } else {
+        if (scaled)
+            fn = avx2 ? (nrm ? skl_dqs_scaled_n_avx2 : skl_dqs_scaled_avx2)
+                      : (nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar);
+        else
             fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
-            if (avx2 && bind->pairs) skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
-        }
+        if (avx2 && bind->pairs) skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
     }
     skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm};
     skl_pool_run(&ctx->pool, fn, &args, bind->n_chunks);

@@ -117,6 +117,8 @@ void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 
 /* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
  * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */

@@ -292,3 +292,137 @@ AVX2 void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chu
 AVX2 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chunks(a, c0, c1, 1); }
 AVX2 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 0); }
 AVX2 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 1); }
+
+/* Signed real and dual parts of slot j for the 8 lanes: from the pair table when the bind has one, else signed
+ * here against the strongest influence (q0, the lanes' slot-0 real parts), with the scalar kernels' dot order. */
+AVX2_INLINE __m256 signed_slot(const skl_kernel_args *a, const uint16_t *bo, const uint16_t *pg, const float *w,
+                               size_t j, const __m256 q0[4], __m256 real[4], __m256 dual[4])
+{
+    const __m256 ws = _mm256_loadu_ps(w + 8 * j);
+    if (pg) {
+        load_half(a->pair_dqs, pg + 8 * j, 0, real);
+        load_half(a->pair_dqs, pg + 8 * j, 4, dual);
+        return ws;
+    }
+    load_half(a->dqs, bo + 8 * j, 0, real);
+    load_half(a->dqs, bo + 8 * j, 4, dual);
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(real[0], q0[0]), _mm256_mul_ps(real[2], q0[2])),
+                                     _mm256_add_ps(_mm256_mul_ps(real[1], q0[1]), _mm256_mul_ps(real[3], q0[3])));
+    const __m256 neg = _mm256_cmp_ps(dot, _mm256_setzero_ps(), _CMP_LT_OQ);
+    const __m256 flip = _mm256_and_ps(neg, _mm256_set1_ps(-0.0f));
+    for (int e = 0; e < 4; e++) {
+        real[e] = _mm256_xor_ps(real[e], flip);
+        dual[e] = _mm256_xor_ps(dual[e], flip);
+    }
+    return ws;
+}
+
+/* DQS with Blender's scale split (see the scalar kernel): each bone's scale matrix SC moves the vertex, and the
+ * move d = SC p - p goes into that bone's dual part, dual += 0.5 q (0, d); normals get the cofactor of the blended
+ * SC, then the blended rotation. 8 vertices a lane; the SC columns are transposed in registers. */
+AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
+{
+    const skl_bind *b = a->bind;
+    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f), half = _mm256_set1_ps(0.5f);
+    for (size_t c = c0; c < c1; c++) {
+        const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *bc = b->bones + b->chunk_base[c];
+        const uint16_t *pc = b->pairs ? b->pairs + b->chunk_base[c] : NULL;
+        for (size_t g = 0; g < nv; g += 8) {
+            const size_t ng = nv - g < 8 ? nv - g : 8;
+            const float *w = wc + g * k;
+            const uint16_t *bo = bc + g * k;
+            const uint16_t *pg = pc ? pc + g * k : NULL;
+            const size_t v = v0 + g;
+            __m256 px, py, pz;
+            load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
+            __m256 q0[4];
+            load_half(a->dqs, bo, 0, q0);
+            __m256 acc[8], S[9];
+            for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
+            for (int e = 0; e < 9; e++) S[e] = _mm256_setzero_ps();
+            for (size_t j = 0; j < k; j++) {
+                __m256 q[4], d[4], C01[8], C23[8];
+                const __m256 ws = signed_slot(a, bo, pg, w, j, q0, q, d);
+                for (int l = 0; l < 8; l++) {
+                    const float *C = a->scales + SKL_MAT_FLOATS * bo[8 * j + (size_t)l];
+                    C01[l] = _mm256_load_ps(C);
+                    C23[l] = _mm256_load_ps(C + 8);
+                }
+                transpose8(C01); /* c0x c0y c0z - c1x c1y c1z - */
+                transpose8(C23); /* c2x c2y c2z - c3x c3y c3z - */
+                /* m = SC p - p */
+                const __m256 mx = _mm256_fmadd_ps(C01[0], px, _mm256_fmadd_ps(C01[4], py, _mm256_fmadd_ps(C23[0], pz, _mm256_sub_ps(C23[4], px))));
+                const __m256 my = _mm256_fmadd_ps(C01[1], px, _mm256_fmadd_ps(C01[5], py, _mm256_fmadd_ps(C23[1], pz, _mm256_sub_ps(C23[5], py))));
+                const __m256 mz = _mm256_fmadd_ps(C01[2], px, _mm256_fmadd_ps(C01[6], py, _mm256_fmadd_ps(C23[2], pz, _mm256_sub_ps(C23[6], pz))));
+                /* dual + 0.5 q (0, m): w part -(qv . m), vector part qw m + qv x m */
+                const __m256 hw = _mm256_fmadd_ps(q[1], mx, _mm256_fmadd_ps(q[2], my, _mm256_mul_ps(q[3], mz)));
+                const __m256 hx = _mm256_fmadd_ps(q[0], mx, _mm256_fmsub_ps(q[2], mz, _mm256_mul_ps(q[3], my)));
+                const __m256 hy = _mm256_fmadd_ps(q[0], my, _mm256_fmsub_ps(q[3], mx, _mm256_mul_ps(q[1], mz)));
+                const __m256 hz = _mm256_fmadd_ps(q[0], mz, _mm256_fmsub_ps(q[1], my, _mm256_mul_ps(q[2], mx)));
+                d[0] = _mm256_fnmadd_ps(half, hw, d[0]);
+                d[1] = _mm256_fmadd_ps(half, hx, d[1]);
+                d[2] = _mm256_fmadd_ps(half, hy, d[2]);
+                d[3] = _mm256_fmadd_ps(half, hz, d[3]);
+                for (int e = 0; e < 4; e++) {
+                    acc[e] = _mm256_fmadd_ps(ws, q[e], acc[e]);
+                    acc[4 + e] = _mm256_fmadd_ps(ws, d[e], acc[4 + e]);
+                }
+                if (with_normals) { /* blended scale matrix, weights unsigned */
+                    S[0] = _mm256_fmadd_ps(ws, C01[0], S[0]);
+                    S[1] = _mm256_fmadd_ps(ws, C01[1], S[1]);
+                    S[2] = _mm256_fmadd_ps(ws, C01[2], S[2]);
+                    S[3] = _mm256_fmadd_ps(ws, C01[4], S[3]);
+                    S[4] = _mm256_fmadd_ps(ws, C01[5], S[4]);
+                    S[5] = _mm256_fmadd_ps(ws, C01[6], S[5]);
+                    S[6] = _mm256_fmadd_ps(ws, C23[0], S[6]);
+                    S[7] = _mm256_fmadd_ps(ws, C23[1], S[7]);
+                    S[8] = _mm256_fmadd_ps(ws, C23[2], S[8]);
+                }
+            }
+            const __m256 W = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
+            const __m256 EW = acc[4], EX = acc[5], EY = acc[6], EZ = acc[7];
+            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
+            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+            const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
+            const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
+            const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
+            const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
+            const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
+            const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
+            store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
+                       _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
+            if (with_normals) {
+                __m256 nx, ny, nz;
+                load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
+                /* cof(S) n with S's columns (S0 S1 S2), (S3 S4 S5), (S6 S7 S8) */
+                const __m256 c12x = _mm256_fmsub_ps(S[4], S[8], _mm256_mul_ps(S[5], S[7]));
+                const __m256 c12y = _mm256_fmsub_ps(S[5], S[6], _mm256_mul_ps(S[3], S[8]));
+                const __m256 c12z = _mm256_fmsub_ps(S[3], S[7], _mm256_mul_ps(S[4], S[6]));
+                const __m256 c20x = _mm256_fmsub_ps(S[7], S[2], _mm256_mul_ps(S[8], S[1]));
+                const __m256 c20y = _mm256_fmsub_ps(S[8], S[0], _mm256_mul_ps(S[6], S[2]));
+                const __m256 c20z = _mm256_fmsub_ps(S[6], S[1], _mm256_mul_ps(S[7], S[0]));
+                const __m256 c01x = _mm256_fmsub_ps(S[1], S[5], _mm256_mul_ps(S[2], S[4]));
+                const __m256 c01y = _mm256_fmsub_ps(S[2], S[3], _mm256_mul_ps(S[0], S[5]));
+                const __m256 c01z = _mm256_fmsub_ps(S[0], S[4], _mm256_mul_ps(S[1], S[3]));
+                const __m256 cx = _mm256_fmadd_ps(nx, c12x, _mm256_fmadd_ps(ny, c20x, _mm256_mul_ps(nz, c01x)));
+                const __m256 cy = _mm256_fmadd_ps(nx, c12y, _mm256_fmadd_ps(ny, c20y, _mm256_mul_ps(nz, c01y)));
+                const __m256 cz = _mm256_fmadd_ps(nx, c12z, _mm256_fmadd_ps(ny, c20z, _mm256_mul_ps(nz, c01z)));
+                /* rotate: c + inv2 v x (v x c + w c) */
+                const __m256 tx = _mm256_fmadd_ps(W, cx, _mm256_fmsub_ps(Y, cz, _mm256_mul_ps(Z, cy)));
+                const __m256 ty = _mm256_fmadd_ps(W, cy, _mm256_fmsub_ps(Z, cx, _mm256_mul_ps(X, cz)));
+                const __m256 tz = _mm256_fmadd_ps(W, cz, _mm256_fmsub_ps(X, cy, _mm256_mul_ps(Y, cx)));
+                const __m256 ox = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty)), cx);
+                const __m256 oy = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz)), cy);
+                const __m256 oz = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx)), cz);
+                __m256 uny, unz;
+                const __m256 unx = unit_or_zero8(ox, oy, oz, &uny, &unz);
+                store_soa3(a->out_nrm + 3 * v, unx, uny, unz, ng, g + 8 < nv);
+            }
+        }
+    }
+}
+
+AVX2 void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_scaled_chunks(a, c0, c1, 0); }
+AVX2 void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_scaled_chunks(a, c0, c1, 1); }

@@ -243,6 +243,8 @@ static void random_rigid(float *m, size_t n_bones, float max_angle)
     }
 }
 
+static void scaled_pose(float *M, size_t n);
+
 /* ---------------------------------------------------------------- tests */
 
 static void test_abi_and_strings(void)
@@ -457,15 +459,16 @@ static void test_thread_count_independent(void)
     make_random(&m, 20000, 30, 5);
     skl_bind *b = bind_mesh(&m, NULL);
     float mats[30 * 12];
-    random_rigid(mats, 30, 3.0f);
     float *rp = alloc_out(m.n), *rn = alloc_out(m.n), *p = alloc_out(m.n), *n = alloc_out(m.n);
     const uint32_t threads[4] = {1, 2, 3, 7};
-    for (int method = 0; method < 2; method++) {
+    for (int method = 0; method < 3; method++) { /* LBS, DQS, DQS with scaled bones */
+        if (method == 2) scaled_pose(mats, 30);
+        else random_rigid(mats, 30, 3.0f);
         for (int t = 0; t < 4; t++) {
             skl_context *ctx = new_ctx(threads[t], 0);
             CHECK(skl_context_threads(ctx) == threads[t]);
             float *dp = t == 0 ? rp : p, *dn = t == 0 ? rn : n;
-            CHECK_RC(skl_deform(ctx, b, method, mats, 30, dp, dn, m.n), SKL_OK);
+            CHECK_RC(skl_deform(ctx, b, method == 2 ? SKL_METHOD_DQS : method, mats, 30, dp, dn, m.n), SKL_OK);
             if (t > 0) {
                 CHECK(memcmp(rp, p, 3 * m.n * sizeof(float)) == 0);
                 CHECK(memcmp(rn, n, 3 * m.n * sizeof(float)) == 0);
