@@ -102,8 +102,14 @@ if [ "${#FILES[@]}" -eq 0 ]; then echo "run.sh: no test files"; echo "0 passed, 
 # Jobs, one a line: NAME VERSION FILE; the slowest Blender (sid) first so the two slots stay busy to the end.
 JOBS=()
 NA=()
+BROKEN=0
 for l in "${FOUND[@]}"; do
   name=${l%% *}; ver=${l#* }
+  # blender.sh prints no version for a Blender that is there but does not start.
+  if [ -z "$ver" ] || [ "$ver" = "$name" ]; then
+    echo "FAIL  $name: its Blender does not start (tools/blender.sh run $name --version)"; BROKEN=$((BROKEN + 1))
+    continue
+  fi
   for f in "${FILES[@]}"; do
     if applies "$f" "$ver"; then JOBS+=("$name $ver $f"); else NA+=("$name $ver $(basename "$f")"); fi
   done
@@ -143,6 +149,7 @@ echo "run.sh: ${#JOBS[@]} runs, ${#NA[@]} n/a, $S skipped, $(( $(date +%s) - t0 
   "missing Blenders: ${MISSING[*]:-none}"
 # A missing Blender in CI counts as one failed case, so the summary can never read "0 failed" then.
 if [ "$CI" = true ] && [ "${#MISSING[@]}" -gt 0 ]; then F=$((F + ${#MISSING[@]})); fi
+F=$((F + BROKEN))
 [ "$F" -gt 0 ] && status=1
 echo "$P passed, $F failed"
 exit $status
