@@ -70,6 +70,10 @@ def refresh(obj, depsgraph, force=False, written=None):
         e.set_status(str(ex), error=True)
         e.last_matrices = None
         return False
+    except (ReferenceError, RuntimeError) as ex:  # Blender data freed or refused under us
+        e.set_status("Blender refused: %s" % ex, error=True)
+        e.last_matrices = None
+        return False
     entry.last_matrices, entry.last_method = matrices, method
     entry.last_ms = (time.perf_counter() - t0) * 1000.0
     entry.deform_count += 1

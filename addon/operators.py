@@ -29,7 +29,7 @@ class SKINLAB_OT_add(bpy.types.Operator):
         obj = context.object
         try:
             api.add(obj, method=obj.skinlab.method, armature=obj.skinlab.armature)
-        except SkinlabError as ex:
+        except (SkinlabError, ReferenceError, RuntimeError) as ex:
             self.report({'ERROR'}, "Skinlab: %s" % ex)
             return {'CANCELLED'}
         e = bindcache.peek(obj)
@@ -53,7 +53,7 @@ class SKINLAB_OT_remove(bpy.types.Operator):
     def execute(self, context):
         try:
             api.remove(context.object)
-        except SkinlabError as ex:
+        except (SkinlabError, ReferenceError, RuntimeError) as ex:
             self.report({'ERROR'}, "Skinlab: %s" % ex)
             return {'CANCELLED'}
         return {'FINISHED'}
