@@ -21,14 +21,17 @@ kernel() {
 }
 
 blender_all() {
-  local found=0 name rc=0
+  local found=0 name rc=0 ns=()
+  # A private mount namespace: blender-chroot.sh unmounts the repository when a run ends, and a neighbour's run
+  # ending (another engineer's, say) must not pull it away from under ours.
+  if unshare --mount --propagation private true 2>/dev/null; then ns=(unshare --mount --propagation private); fi
   # One line a Blender: NAME VERSION; the script names its own output files from bpy.app.version.
   while read -r name _; do
     [ -n "$name" ] || continue
     found=1
     echo "== Blender benchmark on $name"
-    tools/blender.sh run "$name" --background --factory-startup --python-exit-code 1 \
-      --python bench/blender/bench_blender.py -- --out "$PWD/$OUT" || { echo "bench: Blender $name failed" >&2; rc=1; }
+    "${ns[@]}" tools/blender.sh run "$name" --background --factory-startup --python-exit-code 1 \
+      --python bench/blender/bench_blender.py -- --out "$PWD/$OUT" </dev/null || { echo "bench: Blender $name failed" >&2; rc=1; }
   done < <(tools/blender.sh list)
   [ "$found" = 1 ] || { echo "bench: no Blender found (tools/blender.sh list)" >&2; rc=1; }
   return $rc
