@@ -25,6 +25,15 @@ int bench_mesh_tree(size_t n_vertices, size_t n_bones, uint64_t seed, bench_mesh
 int bench_mesh_tiled(const char *path, size_t n_vertices, bench_mesh *out);
 void bench_mesh_free(bench_mesh *mesh);
 
+/* How the influence sets vary (nonzero weights only): a real skin has many distinct sets that change gradually. */
+typedef struct bench_set_stats {
+    size_t distinct_sets;     /* distinct bone sets over all vertices */
+    double same_as_previous;  /* fraction of vertices whose set equals the previous vertex's */
+    double shared_bones;      /* mean number of bones a vertex shares with the previous vertex */
+    double mean_influences;   /* nonzero weights a vertex */
+} bench_set_stats;
+bench_set_stats bench_mesh_set_stats(const bench_mesh *mesh);
+
 /* n_poses x n_bones x 12 floats of rigid bone matrices: random rotations (up to 90 degrees about a random axis) and
  * translations (up to 10% of the extent), from a fixed seed. Caller frees. */
 float *bench_poses(size_t n_bones, size_t n_poses, double extent, uint64_t seed);

@@ -67,6 +67,7 @@ typedef struct check_row {
 
 typedef struct mesh_info {
     bench_mesh mesh;
+    bench_set_stats sets;
     size_t influences;
     size_t bind_bytes[2]; /* without, with normals */
     double bind_ms[2];
@@ -411,9 +412,12 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
         fprintf(f, "    {\"name\": \"%s\", \"description\": ", mi->mesh.name);
         json_string(f, mi->mesh.description);
         fprintf(f, ", \"vertices\": %zu, \"bones\": %zu, \"influences\": %zu, \"bind_bytes\": %zu, "
-                   "\"bind_bytes_with_normals\": %zu, \"bind_ms\": %.3f, \"bind_ms_with_normals\": %.3f}%s\n",
+                   "\"bind_bytes_with_normals\": %zu, \"bind_ms\": %.3f, \"bind_ms_with_normals\": %.3f, "
+                   "\"distinct_bone_sets\": %zu, \"set_same_as_previous_vertex\": %.4f, "
+                   "\"bones_shared_with_previous_vertex\": %.3f}%s\n",
                 mi->mesh.n_vertices, mi->mesh.n_bones, mi->influences, mi->bind_bytes[0], mi->bind_bytes[1],
-                mi->bind_ms[0], mi->bind_ms[1], i + 1 < n_meshes ? "," : "");
+                mi->bind_ms[0], mi->bind_ms[1], mi->sets.distinct_sets, mi->sets.same_as_previous,
+                mi->sets.shared_bones, i + 1 < n_meshes ? "," : "");
     }
     fprintf(f, "  ],\n  \"results\": [\n");
     for (int i = 0; i < g_n_results; i++) {
@@ -472,10 +476,12 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
     for (int mi = 0; mi < n_meshes; mi++) {
         const mesh_info *m = &meshes[mi];
         fprintf(f, "\n## %s: %s\n\n%zu vertices, %zu bones, %.2f influences a vertex kept; bind %.1f MB (%.1f MB with "
-                   "normals), bind time %.1f ms (%.1f ms with normals).\n\n",
+                   "normals), bind time %.1f ms (%.1f ms with normals). Influence sets: %zu distinct; a vertex has "
+                   "the previous vertex's set %.0f%% of the time and shares %.2f of its %.2f bones with it.\n\n",
                 m->mesh.name, m->mesh.description, m->mesh.n_vertices, m->mesh.n_bones,
                 (double)m->influences / (double)m->mesh.n_vertices, (double)m->bind_bytes[0] / 1e6,
-                (double)m->bind_bytes[1] / 1e6, m->bind_ms[0], m->bind_ms[1]);
+                (double)m->bind_bytes[1] / 1e6, m->bind_ms[0], m->bind_ms[1], m->sets.distinct_sets,
+                100.0 * m->sets.same_as_previous, m->sets.shared_bones, m->sets.mean_influences);
         fprintf(f, "One deform moves, and the stream reference copies: %.1f MB read (bind + matrices) + %.1f MB written "
                    "(positions); %.1f MB + %.1f MB with normals.\n\n",
                 (double)find(mi, 0, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
@@ -563,6 +569,7 @@ int main(int argc, char **argv)
 
     for (int mi = 0; mi < n_meshes; mi++) {
         mesh_info *m = &meshes[mi];
+        m->sets = bench_mesh_set_stats(&m->mesh);
         skl_bind *binds[2];
         bind_mesh(m, 0, &binds[0]);
         bind_mesh(m, 1, &binds[1]);

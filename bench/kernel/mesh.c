@@ -305,3 +305,68 @@ float *bench_poses(size_t n_bones, size_t n_poses, double extent, uint64_t seed)
     }
     return out;
 }
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* A vertex's set of bones with nonzero weight, sorted, packed 16 bits a bone (sets of up to 4 bones < 65536;
+ * larger sets keep their 4 smallest bones, enough for counting). */
+static uint64_t set_key(const bench_mesh *m, size_t i, uint32_t *bones, size_t *count)
+{
+    size_t n = 0;
+    for (uint32_t j = m->offsets[i]; j < m->offsets[i + 1] && n < 64; j++) {
+        if (m->weights[j] <= 0.0f)
+            continue;
+        size_t k = n++;
+        for (; k > 0 && bones[k - 1] > m->bones[j]; k--) /* insertion sort, dropping duplicates below */
+            bones[k] = bones[k - 1];
+        bones[k] = m->bones[j];
+    }
+    size_t u = 0;
+    for (size_t k = 0; k < n; k++)
+        if (u == 0 || bones[u - 1] != bones[k])
+            bones[u++] = bones[k];
+    *count = u;
+    uint64_t key = 0;
+    for (size_t k = 0; k < u && k < 4; k++)
+        key = key << 16 | (bones[k] & 0xFFFFu);
+    return key << 3 | (u < 7 ? u : 7); /* the count keeps {0} apart from {} */
+}
+
+bench_set_stats bench_mesh_set_stats(const bench_mesh *m)
+{
+    bench_set_stats st = {0, 0.0, 0.0, 0.0};
+    uint64_t *keys = malloc(m->n_vertices * sizeof *keys);
+    if (!keys)
+        return st;
+    uint32_t prev[64], cur[64];
+    size_t n_prev = 0, n_cur = 0, same = 0, shared = 0, total = 0;
+    for (size_t i = 0; i < m->n_vertices; i++) {
+        keys[i] = set_key(m, i, cur, &n_cur);
+        total += n_cur;
+        if (i > 0) {
+            same += keys[i] == keys[i - 1];
+            for (size_t a = 0, b = 0; a < n_cur && b < n_prev;) { /* both sorted: count the common bones */
+                if (cur[a] == prev[b])
+                    shared++, a++, b++;
+                else if (cur[a] < prev[b])
+                    a++;
+                else
+                    b++;
+            }
+        }
+        memcpy(prev, cur, n_cur * sizeof *cur);
+        n_prev = n_cur;
+    }
+    qsort(keys, m->n_vertices, sizeof *keys, cmp_u64);
+    for (size_t i = 0; i < m->n_vertices; i++)
+        st.distinct_sets += i == 0 || keys[i] != keys[i - 1];
+    free(keys);
+    st.same_as_previous = m->n_vertices > 1 ? (double)same / (double)(m->n_vertices - 1) : 0.0;
+    st.shared_bones = m->n_vertices > 1 ? (double)shared / (double)(m->n_vertices - 1) : 0.0;
+    st.mean_influences = (double)total / (double)m->n_vertices;
+    return st;
+}
