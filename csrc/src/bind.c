@@ -98,11 +98,14 @@ static int invert_affine(double out[12], const double m[12])
  * more than SKL_MAX_PAIRS of them keeps no table (the kernels then sign per influence). */
 static int32_t build_pairs(skl_bind *b)
 {
-    const size_t cap = 2 * SKL_MAX_PAIRS; /* a power of two: 2^17 */
+    /* at most one pair a slot: size the table (a power of two, at most half full) by that */
+    const size_t most = b->n_slots < SKL_MAX_PAIRS ? b->n_slots : SKL_MAX_PAIRS;
+    size_t cap = 16, shift = 60;
+    while (cap < 2 * most) cap <<= 1, shift--;
     uint64_t *keys = malloc(cap * sizeof(uint64_t));
     uint16_t *vals = malloc(cap * sizeof(uint16_t));
     b->pairs = malloc((b->n_slots ? b->n_slots : 1) * sizeof(uint16_t));
-    b->pair_bones = malloc(2 * SKL_MAX_PAIRS * sizeof(uint16_t));
+    b->pair_bones = malloc(2 * (most ? most : 1) * sizeof(uint16_t));
     if (!keys || !vals || !b->pairs || !b->pair_bones) {
         free(keys);
         free(vals);
@@ -118,7 +121,7 @@ static int32_t build_pairs(skl_bind *b)
             for (size_t j = 0; j < k; j++) {
                 const size_t s = base + skl_slot(i, j, k);
                 const uint64_t key = (uint64_t)b0 << 16 | b->bones[s];
-                size_t h = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 47);
+                size_t h = (size_t)((key * 0x9E3779B97F4A7C15ull) >> shift);
                 while (keys[h] != key && keys[h] != UINT64_MAX) h = (h + 1) & (cap - 1);
                 if (keys[h] == UINT64_MAX) {
                     if (n_pairs == SKL_MAX_PAIRS) {

@@ -3,6 +3,7 @@
 #include "skinlab.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -34,12 +35,27 @@ static float f32(reader *r, uint8_t mode)
 
 static skl_context *g_ctx[2];
 
+/* SKINLAB_FUZZ_STATS=1: print at exit how often each result came back, to see the fuzzer reaches deform. */
+static unsigned long g_bind_rc[SKL_RESULT_COUNT_ + 1], g_deform_rc[SKL_RESULT_COUNT_ + 1];
+static void print_stats(void)
+{
+    fprintf(stderr, "result  bind  deform\n");
+    for (int i = 0; i <= SKL_RESULT_COUNT_; i++)
+        if (g_bind_rc[i] || g_deform_rc[i])
+            fprintf(stderr, "%6d %6lu %6lu  %s\n", i, g_bind_rc[i], g_deform_rc[i], skl_result_string(i));
+}
+static void count(unsigned long *t, int32_t rc)
+{
+    t[rc >= 0 && rc < SKL_RESULT_COUNT_ ? rc : SKL_RESULT_COUNT_]++;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (!g_ctx[0]) {
         if (skl_context_create(1, SKL_CONTEXT_FORCE_SCALAR, &g_ctx[0]) != SKL_OK) abort();
         if (skl_context_create(3, 0, &g_ctx[1]) != SKL_OK) abort();
+        if (getenv("SKINLAB_FUZZ_STATS")) atexit(print_stats);
     }
     reader r = {data, size};
     const size_t n = 1 + u8(&r) % 200u, n_bones = 1 + u8(&r) % 9u;
@@ -87,10 +103,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     skl_bind *b = NULL;
     int32_t rc = skl_bind_create(n, pos, nrm, off, bone, w, n_bones, &opt, &b);
     if ((rc == SKL_OK) != (b != NULL)) abort();
+    count(g_bind_rc, rc);
     if (rc == SKL_OK) {
         memset(op, 0x5A, 3 * n * sizeof(float));
         memset(on, 0x5A, 3 * n * sizeof(float));
         rc = skl_deform(g_ctx[ctx_i], b, method, mats, n_bones, op, with_normals ? on : NULL, n);
+        count(g_deform_rc, rc);
         if (rc == SKL_OK) {
             for (size_t i = 0; i < 3 * n; i++) {
                 if (!isfinite(op[i])) abort();
