@@ -42,7 +42,8 @@ if command -v dpkg-query >/dev/null 2>&1; then
   fi
 fi
 command -v "$BLENDER" >/dev/null 2>&1 || { echo "demo: no Blender ($BLENDER) found" >&2; exit 1; }
-[ -f "$REPO/build/skinlab/__init__.py" ] || echo "demo: build/skinlab is missing (./build.sh): the LBS/DQS columns fall back to Blender's Armature modifier"
+[ -f "$REPO/build/skinlab/__init__.py" ] ||
+  echo "demo: build/skinlab is missing (./build.sh): the LBS/DQS columns fall back to Blender's Armature modifier"
 
 mkdir -p "$OUT"
 LOG="$OUT/demo.log"
@@ -81,7 +82,8 @@ fi
 # The character is other people's work: its license travels with the renders.
 for f in "$OUT"/*/ATTRIBUTION.md; do cat "$f"; echo; done | awk 'BEGIN { RS = ""; ORS = "\n\n" } !seen[$0]++' >"$OUT/ATTRIBUTION.md"
 {
-  echo "Skinlab demo: LBS against DQS. Made by tools/demo.sh on $(date -u '+%Y-%m-%d %H:%M UTC') with $("$BLENDER" --version 2>/dev/null | head -n 1)."
+  echo "Skinlab demo: LBS against DQS. Made by tools/demo.sh on $(date -u '+%Y-%m-%d %H:%M UTC')" \
+    "with $("$BLENDER" --version 2>/dev/null | head -n 1)."
   echo "Columns: left LBS, then DQS, then a heat map (the DQS result coloured by its distance to LBS: blue 0, red the largest)"
   echo "or Blender's own Preserve Volume (arm-twist-turntable). The character's license: ATTRIBUTION.md."
   echo

@@ -22,6 +22,7 @@ import sys
 import time
 
 import bpy
+from mathutils import Vector
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from comparison import images, load, measure, methods, stage  # noqa: E402
@@ -47,7 +48,8 @@ def parse_args(argv):
     p.add_argument('--twist', type=float, help='twist the --closeup joint (or the elbow) by this many degrees')
     p.add_argument('--sweep', choices=('bend', 'twist'),
                    help='instead of orbiting, animate the joint from 0 to the --bend / --twist angle (fixed camera)')
-    p.add_argument('--azimuth', type=float, help='start azimuth in degrees (default -90: camera at -Y; a bent close-up: side on)')
+    p.add_argument('--azimuth', type=float,
+                   help='start azimuth in degrees (default -90: camera at -Y; a bent close-up: side on)')
     p.add_argument('--elevation', type=float, default=12.0)
     p.add_argument('--backend', default='auto', choices=('auto', 'skinlab', 'armature'))
     p.add_argument('--fps', type=int, default=12)
@@ -92,7 +94,8 @@ def pose_character(a, rig):
             hits = [x for x in bpy.data.actions if x.name.startswith(a.action)]
             act = hits[0] if len(hits) == 1 else None
         if act is None:
-            raise load.InputError('no action %r (the file has: %s)' % (a.action, ', '.join(x.name for x in bpy.data.actions) or 'none'))
+            names = ', '.join(x.name for x in bpy.data.actions) or 'none'
+            raise load.InputError('no action %r (the file has: %s)' % (a.action, names))
         from comparison import compat
         compat.assign_action(rig, act)
         if a.frame is None:
@@ -214,7 +217,8 @@ def main(argv):
     if a.closeup:
         joint = load.find_elbow(rig) if a.closeup == 'auto' else a.closeup
         if joint is None or joint not in rig.pose.bones:
-            raise load.InputError('no joint %r to close up on (bones: %s)' % (a.closeup, ', '.join(b.name for b in rig.data.bones)))
+            raise load.InputError('no joint %r to close up on (bones: %s)'
+                                  % (a.closeup, ', '.join(b.name for b in rig.data.bones)))
         pb = rig.pose.bones[joint]
         center = rig.matrix_world @ pb.head
         parent_len = pb.parent.length if pb.parent else pb.length
@@ -224,7 +228,7 @@ def main(argv):
         for c in cols:
             for ob in c.objects:
                 near.extend(p for p in methods.to_world(ob, methods.local_positions(ob, c, dg))
-                            if (p[0] - center.x) ** 2 + (p[1] - center.y) ** 2 + (p[2] - center.z) ** 2 < radius * radius)
+                            if (Vector(p) - center).length < radius)
         if near:
             center = stage.bounds(near)[0]
     else:
@@ -246,7 +250,8 @@ def main(argv):
 
     print('turntable: %s, %d vertices, columns %s, backend %s, engine %s, pose %s, frames %d:%d of %d'
           % (a.input, sum(len(m.data.vertices) for m in meshes), ', '.join(c.label for c in cols),
-             ','.join(sorted({c.backend for c in cols})), a.engine, pose or 'as animated', a.first, a.last, a.orbit_frames))
+             ','.join(sorted({c.backend for c in cols})), a.engine, pose or 'as animated',
+             a.first, a.last, a.orbit_frames))
     frames_dir = os.path.join(a.out, 'frames')
     tiles_dir = os.path.join(a.out, 'tiles')
     os.makedirs(frames_dir, exist_ok=True)
@@ -276,7 +281,8 @@ def main(argv):
         images.save(out, *images.hstack(tiles))
         where = ('%s %.0f deg' % (a.sweep, angle)) if a.sweep else ('azimuth %.0f deg' % az)
         print('frame %d/%d (%s %d of %d, %s) %.2fs -> %s'
-              % (n, len(todo), 'sweep' if a.sweep else 'orbit', i, a.orbit_frames, where, time.perf_counter() - ts, out))
+              % (n, len(todo), 'sweep' if a.sweep else 'orbit', i, a.orbit_frames, where,
+                 time.perf_counter() - ts, out))
         sys.stdout.flush()
 
     all_frames = [os.path.join(frames_dir, 'frame_%04d.png' % i) for i in range(1, a.orbit_frames + 1)]
@@ -297,7 +303,8 @@ def main(argv):
         with open(os.path.join(a.out, 'ATTRIBUTION.md'), 'w', encoding='utf-8') as f:
             f.write(text)
     with open(os.path.join(a.out, 'info.txt'), 'w', encoding='utf-8') as f:
-        f.write('input %s\ncolumns %s\nbackend %s\nengine %s\npose %s\naction %s frame %s\nheat max %s\nblender %s\n' % (
+        f.write('input %s\ncolumns %s\nbackend %s\nengine %s\npose %s\naction %s frame %s\nheat max %s\n'
+                'blender %s\n' % (
             a.input, ', '.join(c.label for c in cols), ','.join(sorted({c.backend for c in cols})), a.engine,
             pose, a.action, a.frame, heat_max, bpy.app.version_string))
     print('turntable done in %.1fs: %s' % (time.perf_counter() - t0, os.path.abspath(a.out)))
@@ -308,7 +315,9 @@ if __name__ == '__main__':
     try:
         main(argv)
     except Exception as e:  # bad input says what to fix; anything else is a bug and keeps its traceback
-        if not isinstance(e, (load.InputError, RuntimeError)) and type(e).__name__ not in ('SkinlabError', 'PinocchioError'):
+        expected = isinstance(e, (load.InputError, RuntimeError)) or type(e).__name__ in ('SkinlabError',
+                                                                                          'PinocchioError')
+        if not expected:
             raise
         print('turntable.py: error: %s' % e, file=sys.stderr)
         sys.exit(2)

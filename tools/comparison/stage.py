@@ -172,8 +172,8 @@ class Camera:
             self.distance = margin * radius / math.sin(half_short)
         else:
             # A cylinder (radius about Z, half height) seen from any azimuth: fit its width and its height.
-            self.distance = margin * max(radius / math.sin(half_w),
-                                         radius + 1.1 * height / math.tan(self.half_h) + radius * math.tan(self.elevation))
+            fit_h = radius + 1.1 * height / math.tan(self.half_h) + radius * math.tan(self.elevation)
+            self.distance = margin * max(radius / math.sin(half_w), fit_h)
         self.label = None
 
     def orbit(self, index, count, start_azimuth=-90.0):
