@@ -176,6 +176,28 @@ class FarmSplit(unittest.TestCase):
         self.assertLess(max(abs(x - y) for x, y in zip(a, b)), 1.5 / 255)
 
 
+class Sweep(unittest.TestCase):
+    """--sweep twist: each frame re-poses the joint and Skinlab re-deforms every column before it renders."""
+
+    def test_twist_sweep(self):
+        out = os.path.join(common.SCRATCH, 'turntable_sweep')
+        if os.path.isdir(out):
+            shutil.rmtree(out)
+        common.enable_addon()
+        turntable.main(['--input', 'arm', '--sweep', 'twist', '--twist', '180', '--methods', 'lbs,dqs', '--out', out,
+                        '--orbit-frames', '3', '--resolution', '%dx%d' % (W, H), '--backend', 'skinlab'])
+        self.assertTrue(os.path.isfile(os.path.join(out, 'sweep.mp4')))
+        tile = lambda k, i: images.load(os.path.join(out, 'tiles', '%s_%04d.png' % (k, i)))[2]  # noqa: E731
+        box = (W // 2 - 4, W // 2 + 4, H // 2 - 6, H // 2 + 6)
+
+        def change(k):
+            a, b = window(tile(k, 1), W, *box), window(tile(k, 3), W, *box)
+            return max(max(abs(x - y) for x, y in zip(p, q)) for p, q in zip(a, b))
+        # LBS pinches as the twist grows; DQS turns a round arm about its own axis, which looks the same.
+        self.assertGreater(change('lbs'), 0.2)
+        self.assertLess(change('dqs'), 0.1)
+
+
 class BadInput(unittest.TestCase):
     def test_messages(self):
         with self.assertRaises(load.InputError):
