@@ -94,7 +94,9 @@ AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m25
     __m256 m = _mm256_max_ps(_mm256_and_ps(x, abs_mask), _mm256_max_ps(_mm256_and_ps(y, abs_mask),
                                                                        _mm256_and_ps(z, abs_mask)));
     __m256 ok = _mm256_cmp_ps(m, tiny, _CMP_GT_OQ);
-    __m256 s = _mm256_div_ps(one, _mm256_max_ps(m, tiny));
+    /* s = 2^-e with e the exponent of m: an exact scaling (no division), largest component in [1, 2) */
+    const __m256i e = _mm256_and_si256(_mm256_castps_si256(_mm256_max_ps(m, tiny)), _mm256_set1_epi32(0x7F800000));
+    __m256 s = _mm256_castsi256_ps(_mm256_sub_epi32(_mm256_set1_epi32(254 << 23), e));
     x = _mm256_mul_ps(x, s);
     y = _mm256_mul_ps(y, s);
     z = _mm256_mul_ps(z, s);

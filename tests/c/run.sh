@@ -23,6 +23,10 @@ run_plain() {
   make -s -C csrc -j2 lib test
   build/tests/test_skinlab 2>&1 | tee "$OUT/plain.log"
   check_summary "$OUT/plain.log"
+  echo "== C tests (plain, SKINLAB_SIMD=scalar: every context on the portable kernels)"
+  SKINLAB_SIMD=scalar build/tests/test_skinlab > "$OUT/plain-scalar.log" 2>&1 || { cat "$OUT/plain-scalar.log"; return 1; }
+  check_summary "$OUT/plain-scalar.log"
+  tail -n 1 "$OUT/plain-scalar.log"
 }
 
 run_asan() {

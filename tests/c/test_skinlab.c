@@ -494,6 +494,16 @@ static void test_default_threads_and_simd_report(void)
     ctx = new_ctx(1, SKL_CONTEXT_FORCE_SCALAR);
     CHECK(skl_context_simd(ctx) == SKL_SIMD_SCALAR);
     skl_context_destroy(ctx);
+    /* the environment forces the fallback too (read when a context is made) */
+    const char *old = getenv("SKINLAB_SIMD");
+    char *saved = old ? strdup(old) : NULL;
+    setenv("SKINLAB_SIMD", "scalar", 1);
+    ctx = new_ctx(1, 0);
+    CHECK(skl_context_simd(ctx) == SKL_SIMD_SCALAR);
+    skl_context_destroy(ctx);
+    if (saved) setenv("SKINLAB_SIMD", saved, 1);
+    else unsetenv("SKINLAB_SIMD");
+    free(saved);
     CHECK(skl_context_threads(NULL) == 0);
 }
 
