@@ -252,7 +252,7 @@ def skinlab_frames(skinlab, obj, arm, frames, method):
     return by_mod, by_api
 
 
-def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2):
+def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2, ways=("modifier", "deform()")):
     """Skinlab against the Armature modifier on every frame, both ways in (modifier, deform()).
 
     Returns (report lines, lines over tolerance). Raises AssertionError where the comparison could not fail:
@@ -262,7 +262,13 @@ def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2):
     if not diag > 0.0:
         raise AssertionError("%s: empty mesh" % label)
     refs = armature_frames(obj, frames, methods)
-    motion = max(max_distance(p, rest)[0] for p in refs[methods[0]]) / diag
+    # Motion against the evaluated mesh with the Armature modifier off (the rest, after any other modifiers).
+    mod = armature_modifier(obj)
+    mod.show_viewport = False
+    bpy.context.scene.frame_set(frames[0])
+    still = evaluated_positions(obj)
+    mod.show_viewport = True
+    motion = max(max_distance(p, still)[0] for p in refs[methods[0]]) / diag
     if not motion > min_motion:
         raise AssertionError("%s: the frames do not move the mesh (%.3g of the diagonal)" % (label, motion))
     if len(methods) == 2:
@@ -275,6 +281,8 @@ def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2):
     for method in methods:
         by_mod, by_api = skinlab_frames(skinlab, obj, arm, frames, method)
         for way, got in (("modifier", by_mod), ("deform()", by_api)):
+            if way not in ways:
+                continue
             worst = Worst()
             for f, r, g in zip(frames, refs[method], got):
                 err, v = max_distance(g, r)

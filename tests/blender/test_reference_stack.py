@@ -1,0 +1,84 @@
+"""Skinlab against the Armature modifier when the modifier stack holds more than the Armature modifier (CesiumMan).
+
+- a deform-only modifier before the Armature modifier (Cast): Blender skins the cast positions;
+- a Subdivision Surface after it: Blender subdivides the skinned mesh, so Skinlab must sit before the Subdivision;
+- shape keys: Blender skins the shape-keyed positions.
+Skinlab may refuse a set-up it cannot match (skinlab.add raises SkinlabError, and the object is left as it was), but
+whatever it accepts must match: LBS within 1e-5, DQS within 1e-4 of the rest mesh's bounding-box diagonal, on every
+third frame of the clip, comparing the evaluated meshes (the whole stack). A silently wrong result fails.
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import common  # noqa: E402
+
+import unittest  # noqa: E402
+
+import bpy  # noqa: E402
+
+import reference as ref  # noqa: E402
+
+skinlab = None
+
+
+def move_to_top(obj, mod):
+    if hasattr(obj.modifiers, "move"):  # 4.0+
+        obj.modifiers.move(list(obj.modifiers).index(mod), 0)
+    else:  # 3.4: only the operator, with the object in the context
+        bpy.ops.object.modifier_move_to_index({"object": obj}, modifier=mod.name, index=0)
+
+
+class StackReference(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        global skinlab
+        skinlab = common.enable_addon()
+
+    def check(self, setup, label):
+        meshes, arm = ref.import_gltf("CesiumMan.glb")
+        obj = meshes[0]
+        setup(obj)
+        bpy.context.view_layer.update()
+        stack = [m.type for m in obj.modifiers]
+        frames = ref.play_clip(arm, ref.clips(arm)[0])[::3]  # every third frame: the stack costs more per frame
+        try:
+            skinlab.add(obj, method='LBS', armature=arm)
+        except skinlab.SkinlabError as ex:
+            # A refusal must leave the object as it was: the Armature modifier on, no Skinlab modifier.
+            print("\n  %s: refused by skinlab.add: %s" % (label, ex))
+            self.assertTrue(ref.armature_modifier(obj).show_viewport, "refused, but the Armature modifier is off")
+            self.assertEqual([m.type for m in obj.modifiers], stack, "refused, but the modifier stack changed")
+            return
+        skinlab.remove(obj)
+        report, over = ref.compare_frames(skinlab, obj, arm, frames, ('LBS', 'DQS'), label, ways=("modifier",))
+        print("\n  stack %s\n" % stack + "\n".join("  " + l for l in report))
+        self.assertEqual(over, [], "over tolerance:\n" + "\n".join(over))
+
+    def test_cast_before_armature(self):
+        def setup(obj):
+            m = obj.modifiers.new("Cast", 'CAST')
+            m.factor = 0.3
+            move_to_top(obj, m)
+            self.assertEqual(obj.modifiers[0].type, 'CAST')
+        self.check(setup, "Cast before Armature")
+
+    def test_subdivision_after_armature(self):
+        def setup(obj):
+            obj.modifiers.new("Subdivision", 'SUBSURF').levels = 1
+        self.check(setup, "Subdivision after Armature")
+
+    def test_shape_keys(self):
+        def setup(obj):
+            obj.shape_key_add(name="Basis")
+            key = obj.shape_key_add(name="Wide")
+            co = ref.rest_positions(obj)
+            for i in range(0, len(co), 3):
+                co[i] *= 1.2  # wider along x
+            key.data.foreach_set("co", co)
+            key.value = 0.7
+        self.check(setup, "shape key 0.7")
+
+
+if __name__ == "__main__":
+    common.main()
