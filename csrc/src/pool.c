@@ -91,8 +91,9 @@ void skl_pool_stop(skl_pool *pool)
 
 void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args, size_t n_chunks)
 {
-    /* Too little work to be worth waking anyone: the calling thread does it all (same per-vertex code). */
-    if (pool->n_workers == 0 || n_chunks <= SKL_CHUNKS_PER_TASK) {
+    /* Too little work to be worth waking anyone (a wake-up costs about as much as 2k vertices): the calling
+     * thread does it all, with the same per-vertex code. */
+    if (pool->n_workers == 0 || n_chunks < 4 * SKL_CHUNKS_PER_TASK) {
         fn(args, 0, n_chunks);
         return;
     }
