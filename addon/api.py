@@ -27,7 +27,7 @@ def _method(method):
 
 def armature_of(obj):
     """The armature that skins obj: obj.skinlab.armature, else its Armature modifier's object, else its parent."""
-    arm = obj.skinlab.armature
+    arm = obj.skinlab.armature or obj.skinlab.saved_object
     if arm is None:
         arm, _ = gather.find_armature(obj)
     if arm is None:
@@ -92,6 +92,8 @@ def add(obj, method='DQS', armature=None):
     else:
         arm = armature_of(obj)
     arm_mod = gather.armature_modifier_for(obj, arm)
+    if arm_mod is None and obj.skinlab.saved_object == arm:
+        arm_mod = apply.stood_in_modifier(obj)  # already standing in, its armature detached
     bad = apply.geometry_changers_before(obj, apply.find_modifier(obj), arm_mod)
     if bad:
         raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below the "
@@ -109,7 +111,9 @@ def add(obj, method='DQS', armature=None):
     if apply.find_modifier(obj) is None:
         # Start from the rest, so that the attribute never reads as zeros (Blender 3.4 shows a missing one so).
         apply.write_positions(obj.data, bindcache.entry(obj).rest)
-    apply.stand_in(obj, arm_mod)
+    from . import props
+    prefs = props.preferences()
+    apply.stand_in(obj, arm_mod, detach=prefs.detach_armature if prefs is not None else True)
     mod = apply.add_modifier(obj, arm_mod)
     from . import handlers
     handlers.refresh(obj, depsgraph, force=True)

@@ -124,27 +124,46 @@ def geometry_changers_before(obj, mod=None, arm_mod=None):
     return bad
 
 
-def stand_in(obj, arm_mod):
-    """Turn arm_mod off while Skinlab stands in for it, remembering its visibility."""
+def stood_in_modifier(obj):
+    """The Armature modifier Skinlab stands in for on obj, or None."""
+    name = obj.skinlab.armature_modifier
+    mod = obj.modifiers.get(name) if name else None
+    return mod if mod is not None and mod.type == 'ARMATURE' else None
+
+
+def stand_in(obj, arm_mod, detach=True):
+    """Turn arm_mod off while Skinlab stands in for it, remembering its visibility. detach: also clear its
+    object (remembered too): a disabled modifier still ties the mesh to the armature in the depsgraph, so every
+    pose change would evaluate the mesh once for nothing before Skinlab's write evaluates it again."""
     s = obj.skinlab
     if arm_mod is None:
-        s.armature_modifier = ""
+        restore(obj)
         return
     if s.armature_modifier != arm_mod.name:
+        restore(obj)
         s.armature_modifier = arm_mod.name
         s.saved_show_viewport = arm_mod.show_viewport
         s.saved_show_render = arm_mod.show_render
     arm_mod.show_viewport = False
     arm_mod.show_render = False
+    if detach and arm_mod.object is not None:
+        s.saved_object = arm_mod.object
+        arm_mod.object = None
+    elif not detach and arm_mod.object is None and s.saved_object is not None:
+        arm_mod.object = s.saved_object
+        s.saved_object = None
 
 
 def restore(obj):
-    """Give the Armature modifier back the visibility it had before Skinlab."""
+    """Give the Armature modifier back the visibility (and object) it had before Skinlab."""
     s = obj.skinlab
-    arm_mod = obj.modifiers.get(s.armature_modifier) if s.armature_modifier else None
-    if arm_mod is not None and arm_mod.type == 'ARMATURE':
+    arm_mod = stood_in_modifier(obj)
+    if arm_mod is not None:
         arm_mod.show_viewport = s.saved_show_viewport
         arm_mod.show_render = s.saved_show_render
+        if arm_mod.object is None and s.saved_object is not None:
+            arm_mod.object = s.saved_object
+    s.saved_object = None
     s.armature_modifier = ""
 
 

@@ -34,6 +34,7 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
     armature_modifier: bpy.props.StringProperty(name="Armature Modifier", options={'HIDDEN'})
     saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
     saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
+    saved_object: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
 
     # Read-only status, from the bind cache of this session.
     status: bpy.props.StringProperty(name="Status", get=_entry_value("status", "Not bound yet"))
@@ -58,12 +59,18 @@ class SkinlabPreferences(bpy.types.AddonPreferences):
 
     threads: bpy.props.IntProperty(name="Threads", min=0, max=256, default=0, update=_threads_changed,
                                    description="Threads the skinning runs on (0: one a CPU core)")
+    detach_armature: bpy.props.BoolProperty(
+        name="Detach Armature Modifier", default=True,
+        description="While Skinlab stands in for an Armature modifier, also clear the modifier's armature (given "
+                    "back on Remove): a disabled modifier still makes every pose change evaluate the mesh once "
+                    "for nothing")
 
     def draw(self, context):
         layout = self.layout
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(self, "threads")
+        layout.prop(self, "detach_armature")
 
 
 def preferences():

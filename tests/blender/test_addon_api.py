@@ -41,6 +41,7 @@ class ApiTest(unittest.TestCase):
         arm_mod = self.obj.modifiers["Armature"]
         self.assertFalse(arm_mod.show_viewport)
         self.assertFalse(arm_mod.show_render)
+        self.assertIsNone(arm_mod.object)  # detached (the default): no evaluation of the mesh for nothing
         self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL[method])
         self.assertEqual(rig.rest(self.obj), self.rest)  # the mesh's own coordinates are never written
         st = skinlab.status(self.obj)
@@ -56,8 +57,28 @@ class ApiTest(unittest.TestCase):
         self.assertNotIn("skinlab_position", self.obj.data.attributes)
         self.assertTrue(arm_mod.show_viewport)
         self.assertTrue(arm_mod.show_render)
+        self.assertEqual(arm_mod.object, self.arm)
         self.assertLess(rig.max_error(rig.evaluated(self.obj), rig.blender_reference(self.obj, 'LBS')), 1e-7)
         self.assertFalse(skinlab.remove(self.obj))
+
+    def test_armature_modifier_kept_attached_when_asked(self):
+        prefs = bpy.context.preferences.addons[skinlab.__name__].preferences
+        prefs.detach_armature = False
+        try:
+            skinlab.add(self.obj, method='LBS')
+            arm_mod = self.obj.modifiers["Armature"]
+            self.assertEqual(arm_mod.object, self.arm)
+            self.assertFalse(arm_mod.show_viewport)
+            ref = rig.blender_reference(self.obj, 'LBS')
+            self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
+            prefs.detach_armature = True
+            skinlab.add(self.obj, method='LBS')  # adding again detaches it now, and remove gives it back
+            self.assertIsNone(arm_mod.object)
+            skinlab.remove(self.obj)
+            self.assertEqual(arm_mod.object, self.arm)
+            self.assertTrue(arm_mod.show_viewport)
+        finally:
+            prefs.detach_armature = True
 
     def test_lbs_matches_armature_modifier(self):
         self.check_method('LBS')

@@ -146,8 +146,10 @@ def max_error(a, b):
 def blender_reference(obj, method):
     """The Armature modifier's own positions (Preserve Volume on for DQS), with Skinlab out of the way."""
     mod = obj.modifiers["Armature"]
-    saved = mod.show_viewport, mod.use_deform_preserve_volume
+    saved = mod.show_viewport, mod.use_deform_preserve_volume, mod.object
     mod.show_viewport = True
+    if mod.object is None:  # Skinlab detached it while standing in
+        mod.object = obj.skinlab.saved_object
     mod.use_deform_preserve_volume = (method == 'DQS')
     sk = obj.modifiers.get("Skinlab")
     sk_saved = sk.show_viewport if sk is not None else None
@@ -156,7 +158,7 @@ def blender_reference(obj, method):
     try:
         return evaluated(obj)
     finally:
-        mod.show_viewport, mod.use_deform_preserve_volume = saved
+        mod.show_viewport, mod.use_deform_preserve_volume, mod.object = saved
         if sk is not None:
             sk.show_viewport = sk_saved
 
