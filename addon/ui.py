@@ -37,6 +37,9 @@ class OBJECT_PT_skinlab(bpy.types.Panel):
         if active:
             col = layout.column(align=True)
             col.label(text=s.status, icon='ERROR' if s.status_error else 'INFO')
+            if s.armature_modifier:
+                col.label(text="Stands in for modifier \"%s\" (off until Remove)" % s.armature_modifier,
+                          icon='MOD_ARMATURE')
             col = layout.column(align=True)
             col.enabled = False
             col.prop(s, "vertices")
