@@ -1162,6 +1162,40 @@ static void test_hostile_bind_inputs(void)
     mesh_free(&m);
 }
 
+/* A truncated skin (the first t vertices of the same arrays) is valid, and deforms those vertices exactly as the
+ * full skin does. */
+static void test_truncated_prefix_binds(void)
+{
+    mesh m;
+    make_random(&m, 150, 7, 5);
+    skl_bind *full = bind_mesh(&m, NULL);
+    skl_context *ctx = new_ctx(1, 0);
+    float mats[7 * 12];
+    random_rigid(mats, 7, 2.5f);
+    float *fp = alloc_out(m.n), *fn = alloc_out(m.n), *op = alloc_out(m.n), *on = alloc_out(m.n);
+    for (int method = 0; method < 2; method++) {
+        CHECK_RC(skl_deform(ctx, full, method, mats, 7, fp, fn, m.n), SKL_OK);
+        for (size_t t = 1; t <= m.n; t++) {
+            skl_bind *b = NULL;
+            CHECK_RC(skl_bind_create(t, m.pos, m.nrm, m.off, m.bone, m.w, m.n_bones, NULL, &b), SKL_OK);
+            fill_sentinel(op, m.n);
+            CHECK_RC(skl_deform(ctx, b, method, mats, 7, op, on, t), SKL_OK);
+            int same = 1;
+            for (size_t i = 0; i < 3 * t; i++) same &= op[i] == fp[i] && on[i] == fn[i];
+            CHECK(same);
+            CHECK(t == m.n || is_sentinel(op + 3 * t, m.n - t)); /* nothing past the bind's vertices */
+            skl_bind_destroy(b);
+        }
+    }
+    free(fp);
+    free(fn);
+    free(op);
+    free(on);
+    skl_context_destroy(ctx);
+    skl_bind_destroy(full);
+    mesh_free(&m);
+}
+
 static void test_hostile_deform_inputs(void)
 {
     mesh m;
@@ -1357,6 +1391,7 @@ int main(int argc, char **argv)
     RUN(test_dqs_single_scaled_bone_is_exact);
     RUN(test_result_codes);
     RUN(test_hostile_bind_inputs);
+    RUN(test_truncated_prefix_binds);
     RUN(test_hostile_deform_inputs);
     RUN(test_extreme_finite_values);
     RUN(test_busy_on_concurrent_call);
