@@ -115,6 +115,10 @@ def add(obj, method='DQS', armature=None):
     prefs = props.preferences()
     apply.stand_in(obj, arm_mod, detach=prefs.detach_armature if prefs is not None else True)
     mod = apply.add_modifier(obj, arm_mod)
+    # Renders with the UI open run frame handlers on the render thread: locking the interface keeps drawing from
+    # reading the mesh while the handler writes it.
+    for scene in obj.users_scene:
+        scene.render.use_lock_interface = True
     from . import handlers
     handlers.refresh(obj, depsgraph, force=True)
     return mod

@@ -42,6 +42,7 @@ class ApiTest(unittest.TestCase):
         self.assertFalse(arm_mod.show_viewport)
         self.assertFalse(arm_mod.show_render)
         self.assertIsNone(arm_mod.object)  # detached (the default): no evaluation of the mesh for nothing
+        self.assertTrue(bpy.context.scene.render.use_lock_interface)  # handlers write during renders
         self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL[method])
         self.assertEqual(rig.rest(self.obj), self.rest)  # the mesh's own coordinates are never written
         st = skinlab.status(self.obj)
