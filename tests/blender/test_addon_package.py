@@ -26,6 +26,7 @@ if name == "skinlab" and "skinlab" not in bpy.context.preferences.addons:
 mod = importlib.import_module(name)
 print("MODULE", mod.__file__)
 print("ENABLED", name in bpy.context.preferences.addons)
+print("PREFS", type(bpy.context.preferences.addons[name].preferences).bl_idname == name)
 me = bpy.data.meshes.new("M"); me.from_pydata([(0, 0, 0), (0, 0, 1), (1, 0, 1)], [], [(0, 1, 2)])
 ob = bpy.data.objects.new("M", me); bpy.context.scene.collection.objects.link(ob)
 arm = bpy.data.objects.new("A", bpy.data.armatures.new("A")); bpy.context.scene.collection.objects.link(arm)
@@ -64,6 +65,7 @@ class PackageTest(unittest.TestCase):
 
     def check_output(self, out):
         self.assertIn("ENABLED True", out, out)
+        self.assertIn("PREFS True", out, out)  # preferences found under the package's own name
         # The bone moves 0.5 along its own y, which is the armature's z.
         self.assertIn("DEFORM 0.5000 1.5000 Skinning 3 vertices with 1 bones (DQS)", out, out)
 
