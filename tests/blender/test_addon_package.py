@@ -10,6 +10,7 @@ import common  # noqa: E402
 import glob  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
+import tempfile  # noqa: E402
 import unittest  # noqa: E402
 
 import bpy  # noqa: E402
@@ -56,9 +57,9 @@ class PackageTest(unittest.TestCase):
     def setUp(self):
         self.assertTrue(ZIPS, "no build/skinlab-*.zip: run ./build.sh")
         self.zip = ZIPS[-1]
-        self.tmp = os.path.join(common.SCRATCH, "package")
-        shutil.rmtree(self.tmp, ignore_errors=True)
-        os.makedirs(self.tmp)
+        # A folder of its own: runs of this file by other people or Blenders must not share (or delete) it.
+        self.tmp = tempfile.mkdtemp(prefix="package-", dir=common.SCRATCH)
+        self.addCleanup(shutil.rmtree, self.tmp, True)
         self.script = os.path.join(self.tmp, "check.py")
         with open(self.script, "w") as f:
             f.write(CHECK)
