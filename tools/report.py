@@ -416,7 +416,7 @@ def main(argv):
     md += ['## Rendering the comparison yourself', '',
            '- `./build.sh demo` (that is, `tools/demo.sh`): the arm twisting 0..180 and bending 0..120, a turntable of '
            'the twisted arm with Blender\'s own Preserve Volume as a third column, elbow close-ups of the arm and '
-           'CesiumMan, a CesiumMan turntable; PNG frames, contact sheets and H.264 videos in `out/`, with the '
+           'CesiumMan and of its Pinocchio rig, a CesiumMan turntable; PNG frames, contact sheets and H.264 videos in `out/`, with the '
            'character\'s license in `out/ATTRIBUTION.md`.',
            '- `blender -b --python tools/turntable.py -- --input FILE|arm --methods lbs,dqs,heat --out DIR` for any '
            '.blend, .glb/.gltf, .fbx or Pinocchio rig (.obj); `--closeup auto --bend 120` or `--twist 180` for a '
@@ -428,7 +428,8 @@ def main(argv):
            'no volume figure, since a signed tetrahedron sum is not a volume there.',
            '- "Skinlab vs Blender" is the largest per-vertex distance between Skinlab and Blender\'s Armature '
            'modifier (Preserve Volume off for LBS, on for DQS) at the same pose.',
-           '- Times are single measurements on a shared machine: compare methods within one row, not across runs.',
+           '- Times are medians of a few calls on a machine shared with other work: compare methods within one '
+           'row, not across runs or machines.',
            '']
     os.makedirs(a.out, exist_ok=True)
     path = os.path.join(a.out, 'comparison.md')
