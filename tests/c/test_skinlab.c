@@ -1305,7 +1305,9 @@ static void test_busy_on_concurrent_call(void)
     mesh m;
     make_cylinder(&m, 200, 100, 0.25f, 0.4f);
     skl_bind *b = bind_mesh(&m, NULL);
-    skl_context *ctx = new_ctx(1, 0);
+    /* 3 threads: the caller then also waits for its workers while it holds the context, a point where any
+     * scheduler (valgrind's serialising one too) lets the other thread in */
+    skl_context *ctx = new_ctx(3, 0);
     float mats[24], z[3] = {0, 0, 1}, o[3] = {0, 0, 0};
     mat_identity(mats);
     mat_rotation(mats + 12, z, 1.0f, o, NULL);
@@ -1323,7 +1325,7 @@ static void test_busy_on_concurrent_call(void)
         else g_current_failed = 1;
         clock_gettime(CLOCK_MONOTONIC, &t1);
         double dt = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-        if ((busy > 0 && dt > 0.05) || dt > 20.0) break;
+        if ((busy > 0 && dt > 0.05) || dt > 60.0) break;
     }
     a.stop = 1;
     pthread_join(th, NULL);
