@@ -301,3 +301,21 @@ def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2, w
             over.append("%s: after skinlab.remove the Armature modifier gives %.3g off its own reference"
                         % (label, err / diag))
     return report, over
+
+
+def refuse_or_match(test, skinlab, obj, arm, frames, label, methods=('LBS', 'DQS'), ways=("modifier",),
+                    min_motion=1e-2):
+    """For set-ups Skinlab may not support: skinlab.add either refuses (SkinlabError, object left as it was) or
+    what it accepts matches the Armature modifier on every frame given. Prints the outcome."""
+    stack = [(m.type, m.show_viewport) for m in obj.modifiers]
+    try:
+        skinlab.add(obj, method=methods[0], armature=arm)
+    except skinlab.SkinlabError as ex:
+        print("\n  %s: refused by skinlab.add: %s" % (label, ex))
+        test.assertEqual([(m.type, m.show_viewport) for m in obj.modifiers], stack,
+                         "refused, but the modifier stack changed")
+        return
+    skinlab.remove(obj)
+    report, over = compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=min_motion, ways=ways)
+    print("\n  stack %s\n" % [t for t, _ in stack] + "\n".join("  " + l for l in report))
+    test.assertEqual(over, [], "over tolerance:\n" + "\n".join(over))

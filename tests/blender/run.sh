@@ -71,7 +71,13 @@ mkdir -p "$LOGS"
 status=0
 
 # Which Blenders: all that are there; CI needs all three.
-mapfile -t FOUND < <("$BLENDER_TOOL" list)
+# blender-chroot.sh passes SKINLAB_* variables into the chroot unquoted: one with a space ("host sid") would break
+# every chroot command line, so keep the selection in a variable of our own.
+ONLY="${SKINLAB_BLENDERS:-}"
+unset SKINLAB_BLENDERS
+# In a private mount namespace too: `list` starts each Blender once (--version), and a neighbour's run ending in the
+# same chroot would unmount /proc under it.
+mapfile -t FOUND < <(unshare --mount --propagation private "$BLENDER_TOOL" list)
 mapfile -t MISSING < <("$BLENDER_TOOL" missing)
 if [ "${#MISSING[@]}" -gt 0 ]; then
   if [ "$CI" = true ]; then
@@ -80,11 +86,11 @@ if [ "${#MISSING[@]}" -gt 0 ]; then
     echo "run.sh: note: Blender(s) missing here, not tested: ${MISSING[*]} (tools/blender.sh setup makes them)"
   fi
 fi
-if [ -n "${SKINLAB_BLENDERS:-}" ] && [ "$CI" != true ]; then
+if [ -n "$ONLY" ] && [ "$CI" != true ]; then
   sel=()
-  for l in "${FOUND[@]}"; do for w in $SKINLAB_BLENDERS; do [ "${l%% *}" = "$w" ] && sel+=("$l"); done; done
+  for l in "${FOUND[@]}"; do for w in $ONLY; do [ "${l%% *}" = "$w" ] && sel+=("$l"); done; done
   FOUND=("${sel[@]}")
-  echo "run.sh: only these Blenders (SKINLAB_BLENDERS): ${SKINLAB_BLENDERS}"
+  echo "run.sh: only these Blenders (SKINLAB_BLENDERS): $ONLY"
 fi
 echo "run.sh: Blenders: $(printf '%s; ' "${FOUND[@]}")"
 
@@ -107,7 +113,9 @@ for l in "${FOUND[@]}"; do
   name=${l%% *}; ver=${l#* }
   # blender.sh prints no version for a Blender that is there but does not start.
   if [ -z "$ver" ] || [ "$ver" = "$name" ]; then
-    echo "FAIL  $name: its Blender does not start (tools/blender.sh run $name --version)"; BROKEN=$((BROKEN + 1))
+    echo "FAIL  $name: its Blender does not start; tools/blender.sh run $name --version says:"
+    unshare --mount --propagation private "$BLENDER_TOOL" run "$name" --version 2>&1 | tail -n 5 | sed 's/^/      | /'
+    BROKEN=$((BROKEN + 1))
     continue
   fi
   for f in "${FILES[@]}"; do
@@ -124,7 +132,7 @@ for j in "${JOBS[@]}"; do echo "$j"; done | sort -r -k1,1 | while read -r name v
   mkdir -p "$LOGS/$name"
   b=$(basename "$file" .py)
   printf '%s\0%s\0%s\0%s\0' "$name" "$file" "$LOGS/$name/$b.log" "$LOGS/$name/$b.result"
-done | xargs -0 -n 4 -P "${SKINLAB_TEST_JOBS:-2}" "$HERE/run.sh" --one
+done | xargs -0 -r -n 4 -P "${SKINLAB_TEST_JOBS:-2}" "$HERE/run.sh" --one
 
 # Report, one line a (Blender, file), in a stable order.
 P=0; F=0; S=0

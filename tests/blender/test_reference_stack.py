@@ -45,19 +45,7 @@ class StackReference(unittest.TestCase):
             obj, arm, frames = rig()
         setup(obj)
         bpy.context.view_layer.update()
-        stack = [m.type for m in obj.modifiers]
-        try:
-            skinlab.add(obj, method='LBS', armature=arm)
-        except skinlab.SkinlabError as ex:
-            # A refusal must leave the object as it was: the Armature modifier on, no Skinlab modifier.
-            print("\n  %s: refused by skinlab.add: %s" % (label, ex))
-            self.assertTrue(ref.armature_modifier(obj).show_viewport, "refused, but the Armature modifier is off")
-            self.assertEqual([m.type for m in obj.modifiers], stack, "refused, but the modifier stack changed")
-            return
-        skinlab.remove(obj)
-        report, over = ref.compare_frames(skinlab, obj, arm, frames, ('LBS', 'DQS'), label, ways=("modifier",))
-        print("\n  stack %s\n" % stack + "\n".join("  " + l for l in report))
-        self.assertEqual(over, [], "over tolerance:\n" + "\n".join(over))
+        ref.refuse_or_match(self, skinlab, obj, arm, frames, label)
 
     def test_cast_before_armature(self):
         def setup(obj):
