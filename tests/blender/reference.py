@@ -305,17 +305,23 @@ def compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=1e-2, w
 
 def refuse_or_match(test, skinlab, obj, arm, frames, label, methods=('LBS', 'DQS'), ways=("modifier",),
                     min_motion=1e-2):
-    """For set-ups Skinlab may not support: skinlab.add either refuses (SkinlabError, object left as it was) or
-    what it accepts matches the Armature modifier on every frame given. Prints the outcome."""
+    """For set-ups Skinlab may not support: for each method, skinlab.add either refuses (SkinlabError, object left
+    as it was) or what it accepts matches the Armature modifier on every frame given. Prints the outcome."""
     stack = [(m.type, m.show_viewport) for m in obj.modifiers]
-    try:
-        skinlab.add(obj, method=methods[0], armature=arm)
-    except skinlab.SkinlabError as ex:
-        print("\n  %s: refused by skinlab.add: %s" % (label, ex))
-        test.assertEqual([(m.type, m.show_viewport) for m in obj.modifiers], stack,
-                         "refused, but the modifier stack changed")
+    accepted = []
+    for method in methods:
+        try:
+            skinlab.add(obj, method=method, armature=arm)
+        except skinlab.SkinlabError as ex:
+            print("\n  %s: %s refused by skinlab.add: %s" % (label, method, ex))
+            test.assertEqual([(m.type, m.show_viewport) for m in obj.modifiers], stack,
+                             "refused, but the modifier stack changed")
+            continue
+        skinlab.remove(obj)
+        accepted.append(method)
+    if not accepted:
         return
-    skinlab.remove(obj)
-    report, over = compare_frames(skinlab, obj, arm, frames, methods, label, min_motion=min_motion, ways=ways)
+    report, over = compare_frames(skinlab, obj, arm, frames, tuple(accepted), label, min_motion=min_motion,
+                                  ways=ways)
     print("\n  stack %s\n" % [t for t, _ in stack] + "\n".join("  " + l for l in report))
     test.assertEqual(over, [], "over tolerance:\n" + "\n".join(over))

@@ -7,7 +7,8 @@ For each character, clip and frame, in one scene:
 Pass: LBS within 1e-5 and DQS within 1e-4 of the rest mesh's bounding-box diagonal (mesh-local positions).
 The importer parents each mesh to its armature under a rotated empty (Y-up to Z-up); a second pass per character
 moves, turns and scales the objects and unparents the mesh, so the object transforms must be folded in right; a
-third and fourth (CesiumMan, Fox) give the mesh, or the armature, a non-uniform object scale.
+third and fourth (CesiumMan, Fox) give the mesh, or the armature, a non-uniform object scale (Skinlab may refuse
+that, per method, but must not deform wrongly).
 These rigs have no bone scale, so every Blender version must agree.
 """
 import os
@@ -95,6 +96,11 @@ class GltfReference(unittest.TestCase):
                 seen.append((action.name, here))
                 label = "%s%s %s %s" % (variant + " " if variant else "", filename, obj.name[:10],
                                          ref.clip_name(action))
+                if variant in ("mesh", "armature"):
+                    # Non-uniform object scale: Skinlab may refuse it (say, "apply the scale"), never get it wrong.
+                    ref.refuse_or_match(self, skinlab, obj, arm, frames, label, METHODS,
+                                        ways=("modifier", "deform()"))
+                    continue
                 r, o = ref.compare_frames(skinlab, obj, arm, frames, METHODS, label)
                 report += r
                 over += o
