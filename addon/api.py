@@ -5,7 +5,7 @@ Every failure raises SkinlabError with a message that says what to fix; a failed
 """
 import bpy
 
-from . import apply, bindcache, gather, native
+from . import apply, bindcache, gather, native, props
 from .native import SkinlabError
 
 __all__ = ("SkinlabError", "add", "remove", "deform", "status")
@@ -111,7 +111,6 @@ def add(obj, method='DQS', armature=None):
     if apply.find_modifier(obj) is None:
         # Start from the rest, so that the attribute never reads as zeros (Blender 3.4 shows a missing one so).
         apply.write_positions(obj.data, bindcache.entry(obj).rest)
-    from . import props
     prefs = props.preferences()
     apply.stand_in(obj, arm_mod, detach=prefs.detach_armature if prefs is not None else True)
     mod = apply.add_modifier(obj, arm_mod)
@@ -119,7 +118,7 @@ def add(obj, method='DQS', armature=None):
     # reading the mesh while the handler writes it.
     for scene in obj.users_scene:
         scene.render.use_lock_interface = True
-    from . import handlers
+    from . import handlers  # here: handlers imports this module
     handlers.refresh(obj, depsgraph, force=True)
     return mod
 
