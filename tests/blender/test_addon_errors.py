@@ -145,6 +145,12 @@ class ErrorTest(unittest.TestCase):
             self.assertEqual(got[3 * 16 * 5:3 * 16 * 6], self.rest[3 * 16 * 5:3 * 16 * 6])
 
     def test_nan_pose(self):
+        self.arm.pose.bones["upper"].rotation_quaternion = (float('nan'),) * 4
+        bpy.context.view_layer.update()
+        with self.assertRaisesRegex(SkinlabError, "NaN"):
+            skinlab.add(self.obj, method='DQS')
+        self.assertUntouched()
+        rig.pose_rig(self.arm)
         skinlab.add(self.obj, method='DQS')
         last = rig.evaluated(self.obj)
         self.arm.pose.bones["upper"].rotation_quaternion = (float('nan'),) * 4
