@@ -201,6 +201,10 @@ class Bind:
         n_influences = offsets[n_vertices]
         if offsets[0] != 0:
             raise SkinlabError("offsets[0] is %d, must be 0" % offsets[0])
+        # No offset may point past the last one: then no index C reads can pass the ends of bones / weights.
+        top = max(offsets) if len(offsets) == n_vertices + 1 else max(offsets[:n_vertices + 1])
+        if top > n_influences:
+            raise SkinlabError("an offset (%d) is past offsets[n_vertices] (%d)" % (top, n_influences))
         _need(bones, n_influences, "bone indices")
         _need(weights, n_influences, "weights")
         # The library reads offsets[n_vertices] entries; an empty influence list still needs a valid pointer.

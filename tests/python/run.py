@@ -204,6 +204,9 @@ class BindingTest(unittest.TestCase):
             native.Bind(rest, native.uint_array([0, 1, 2]), native.uint_array([0, 0]), array('f', [1, 1]), 1)
         with self.assertRaises(native.SkinlabError):  # weights shorter than offsets[-1]
             native.Bind(rest, native.uint_array([0, 1, 2, 3, 4, 5]), native.uint_array([0] * 5), array('f', [1]), 1)
+        with self.assertRaises(native.SkinlabError):  # a middle offset past the last one
+            native.Bind(rest, native.uint_array([0, 9, 1, 2, 3, 4]), native.uint_array([0] * 4),
+                        array('f', [1] * 4), 1)
         with self.assertRaises(native.SkinlabError):  # rest not a multiple of 3
             native.Bind(array('f', [0.0] * 4), native.uint_array([0, 0]), native.uint_array(), array('f'), 1)
         with self.assertRaises(native.SkinlabError):  # bone_rest too short
