@@ -123,7 +123,7 @@ static void parse_threads(const char *s, options *o)
 static options parse_args(int argc, char **argv)
 {
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-    options o = {1000000, 15, {1}, 1, "build/bench/cesiumman.skin", "build/bench"};
+    options o = {1000000, 21, {1}, 1, "build/bench/cesiumman.skin", "build/bench"};
     if (ncpu > 1)
         o.threads[o.n_threads++] = (unsigned)ncpu;
     for (int i = 1; i < argc; i++) {
@@ -503,6 +503,20 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                             d->median_ms / l->median_ms, s->median_ms);
                 }
     }
+    fprintf(f, "\n## Best round of %d (the least disturbed by other load; the targets use the medians above)\n\n"
+               "| mesh | outputs | threads | kernels | LBS ms | LBS of stream | DQS ms | DQS of stream | DQS/LBS | "
+               "stream ms |\n|---|---|---|---|---|---|---|---|---|---|\n", o->runs);
+    for (int mi = 0; mi < n_meshes; mi++)
+        for (int nr = 0; nr < 2; nr++)
+            for (int sc = 0; sc < 2; sc++)
+                for (int ti = 0; ti < o->n_threads; ti++) {
+                    unsigned th = o->threads[ti];
+                    const result *l = find(mi, nr, th, sc, SKL_METHOD_LBS), *d = find(mi, nr, th, sc, SKL_METHOD_DQS),
+                                 *s = find(mi, nr, th, sc, KIND_STREAM);
+                    fprintf(f, "| %s | %s | %u | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
+                            meshes[mi].mesh.name, outputs_name(nr), th, simd_name(l->simd), l->min_ms,
+                            s->min_ms / l->min_ms, d->min_ms, s->min_ms / d->min_ms, d->min_ms / l->min_ms, s->min_ms);
+                }
     fprintf(f, "\n## Targets (default kernels)\n\n| target | mesh | outputs | threads | measured | result |\n"
                "|---|---|---|---|---|---|\n");
     for (int i = 0; i < n_targets; i++)
