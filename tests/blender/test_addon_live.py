@@ -102,6 +102,31 @@ class LiveTest(unittest.TestCase):
         bpy.context.scene.frame_set(20)
         self.assertMatches('LBS', "frame 20 after undo and redo")
 
+    def test_undo_of_the_add_operator(self):
+        obj, arm = objects()
+        bpy.context.view_layer.objects.active = obj
+        bpy.context.scene.frame_set(10)
+        bpy.ops.ed.undo_push(message="before add")
+        obj.skinlab.method = 'LBS'
+        self.assertEqual(bpy.ops.skinlab.add(), {'FINISHED'})
+        # Operators called from Python push no undo step (one run from a button does): push it as the UI would.
+        bpy.ops.ed.undo_push(message="Add Skinlab")
+        self.assertMatches('LBS', "after the operator")
+        bpy.ops.ed.undo()
+        obj, arm = objects()
+        self.assertIsNone(skinlab.apply.find_modifier(obj))
+        arm_mod = obj.modifiers["Armature"]
+        self.assertTrue(arm_mod.show_viewport)
+        self.assertEqual(arm_mod.object, arm)
+        ref = rig.blender_reference(obj, 'LBS')
+        self.assertLess(rig.max_error(rig.evaluated(obj), ref), 1e-7)  # Blender's own modifier again
+        bpy.ops.ed.redo()
+        obj, arm = objects()
+        self.assertIsNotNone(skinlab.apply.find_modifier(obj))
+        self.assertIsNone(obj.modifiers["Armature"].object)
+        bpy.context.scene.frame_set(20)
+        self.assertMatches('LBS', "frame 20 after redo")
+
     def test_opens_without_the_addon(self):
         obj, _ = objects()
         skinlab.add(obj, method='DQS')
