@@ -541,10 +541,11 @@ def markdown(doc):
                                                                   s["influences_per_vertex"]), ""]
         L += ["| path | %s |" % " | ".join("%s ms" % NAMES[c] for c in NAMES),
               "|---|" + "---|" * len(NAMES)]
-        for path, p in r["paths"].items():
-            label = "pose edit (view_layer.update)" if path == "pose" else "frame change (frame_set)"
-            L.append("| %s | %s |" % (label, " | ".join(fmt(p.get(c, {}).get("median_ms")) for c in NAMES)))
-        L += ["", "| path | Skinlab DQS / Armature PV | Skinlab LBS / Armature | Armature PV / LBS | "
+        for stat, what in (("median_ms", "median"), ("min_ms", "best")):
+            for path, p in r["paths"].items():
+                label = "pose edit (view_layer.update)" if path == "pose" else "frame change (frame_set)"
+                L.append("| %s, %s | %s |" % (label, what, " | ".join(fmt(p.get(c, {}).get(stat)) for c in NAMES)))
+        L += ["", "Ratios of the medians:", "", "| path | Skinlab DQS / Armature PV | Skinlab LBS / Armature | Armature PV / LBS | "
               "Skinlab DQS / LBS |", "|---|---|---|---|---|"]
         for path, q in r["ratios"].items():
             L.append("| %s | %s | %s | %s | %s |" % (path, fmt(q.get("skinlab_dqs_over_armature_pv")),
