@@ -423,6 +423,12 @@ def ratios(res):
 def check_rows(res, tol):
     """Correctness of every Skinlab block: handler ran, mesh moved, matches the Armature modifier."""
     rows = []
+    st, sc = res.get("skinlab_status"), res["scene"]
+    if st is not None:  # the bind holds every vertex, bone and influence of the scene
+        want = (sc["vertices"], sc["bones"], sc["vertices"] * sc["influences_per_vertex"])
+        got = (st["vertices"], st["bones"], st["influences"])
+        rows.append(("bind", "skinlab.add", "vertices, bones, influences %s (scene %s)%s" % (
+            got, want, "; status: " + st["status"] if st["error"] else ""), got == want and not st["error"]))
     for path, p in res["paths"].items():
         for cfg, s in p.items():
             if not cfg.startswith("skinlab"):  # the reference itself: it moves, and round 2 repeats round 1
