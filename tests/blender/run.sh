@@ -105,7 +105,7 @@ for f in "$HERE"/test_*.py; do
 done
 if [ "${#FILES[@]}" -eq 0 ]; then echo "run.sh: no test files"; echo "0 passed, 1 failed"; exit 1; fi
 
-# Jobs, one a line: NAME VERSION FILE; the slowest Blender (sid) first so the two slots stay busy to the end.
+# Jobs, one a line: NAME VERSION FILE.
 JOBS=()
 NA=()
 BROKEN=0
@@ -131,6 +131,7 @@ t0=$(date +%s)
 for j in "${JOBS[@]}"; do echo "$j"; done | sort -r -k1,1 | while read -r name ver file; do
   mkdir -p "$LOGS/$name"
   b=$(basename "$file" .py)
+  rm -f "$LOGS/$name/$b.result"  # never report a previous run's result
   printf '%s\0%s\0%s\0%s\0' "$name" "$file" "$LOGS/$name/$b.log" "$LOGS/$name/$b.result"
 done | xargs -0 -r -n 4 -P "${SKINLAB_TEST_JOBS:-2}" "$HERE/run.sh" --one
 
