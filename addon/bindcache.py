@@ -25,7 +25,9 @@ class Entry:
         self.signature = None
         self.bone_names = []
         self.rest = self.offsets = self.bones = self.weights = None
-        self.bone_rest = None
+        self.bone_rest = None  # the bind's bone rest frames
+        self.want_bone_rest = None  # the frames for the objects' placement now
+        self.bind_rest = None  # the rest positions the bind was made with (mesh or armature space)
         self.rest_inv = None  # inv(bone.matrix_local) a bone, armature space
         self.rest_dirty = True  # the armature's rest may have changed (edited, undo, reload)
         self.placement = None  # armature space to mesh space, as a tuple, when bone_rest was made
@@ -178,29 +180,21 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
         e.rest_dirty = False
     a, _ = gather.to_mesh_space(src_mesh, src_arm)
     placement = tuple(a[0]) + tuple(a[1]) + tuple(a[2])
-    bone_rest, rest = e.bone_rest, None
     if placement != e.placement or rebuild or e.bind is None:
         if gather.is_similarity(a):
-            bone_rest = gather.bone_rest_matrices(a, src_arm, e.bone_names)
-            to_mesh, rest = None, e.rest
+            e.want_bone_rest = gather.bone_rest_matrices(a, src_arm, e.bone_names)
+            to_mesh = None
         else:
-            bone_rest = gather.bone_rest_matrices(Matrix.Identity(4), src_arm, e.bone_names)
+            e.want_bone_rest = gather.bone_rest_matrices(Matrix.Identity(4), src_arm, e.bone_names)
             to_mesh = a
         if (to_mesh is None) != (e.to_mesh is None) or to_mesh is not None:
             rebuild = True  # another space, or the rest in armature space moved
         e.to_mesh = to_mesh
         e.placement = placement
-    if rebuild or e.bind is None or bone_rest != e.bone_rest:
-        if rest is None:
-            rest = e.rest if e.to_mesh is None else transform_points(e.rest, e.to_mesh.inverted_safe())
-        e.free()
-        e.last_matrices = None
-        e.bind = native.Bind(rest, e.offsets, e.bones, e.weights, len(e.bone_names), bone_rest)
-        e.bone_rest = bone_rest
-        e.bind_count += 1
-        e.n_vertices = e.bind.vertex_count
-        e.n_bones = e.bind.bone_count
-        e.n_influences = e.bind.influence_count
+    # A bone_rest that only moved with the objects (same space) waits in want_bone_rest: deform() rebuilds with
+    # it when a DQS pose has a scaled bone, the only case the library reads it in.
+    if rebuild or e.bind is None:
+        _make_bind(e)
     if e.bind.vertex_count != len(obj.data.vertices) or e.bind.bone_count != len(e.bone_names):
         # Cannot happen unless the mesh changed under us between the signature and now; never hand C a bad size.
         e.free()
@@ -226,8 +220,41 @@ def transform_points(points, m, out=None):
         bind.close()
 
 
+def _make_bind(e, keep_rest=False):
+    if not keep_rest or e.bind_rest is None:
+        e.bind_rest = e.rest if e.to_mesh is None else transform_points(e.rest, e.to_mesh.inverted_safe())
+    e.free()
+    e.last_matrices = None
+    e.bind = native.Bind(e.bind_rest, e.offsets, e.bones, e.weights, len(e.bone_names), e.want_bone_rest)
+    e.bone_rest = e.want_bone_rest
+    e.bind_count += 1
+    e.n_vertices = e.bind.vertex_count
+    e.n_bones = e.bind.bone_count
+    e.n_influences = e.bind.influence_count
+
+
+def any_scaled(matrices, tol=1e-6):
+    """True if a 3x4 matrix in matrices has a 3x3 part that is not a rotation (scale, shear or reflection)."""
+    for k in range(0, len(matrices), 12):
+        m = matrices[k:k + 12]
+        c = ((m[0], m[4], m[8]), (m[1], m[5], m[9]), (m[2], m[6], m[10]))
+        for i in range(3):
+            if abs(c[i][0] * c[i][0] + c[i][1] * c[i][1] + c[i][2] * c[i][2] - 1.0) > tol:
+                return True
+            j = (i + 1) % 3
+            if abs(c[i][0] * c[j][0] + c[i][1] * c[j][1] + c[i][2] * c[j][2]) > tol:
+                return True
+        det = (c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) - c[1][0] * (c[0][1] * c[2][2] - c[0][2] * c[2][1])
+               + c[2][0] * (c[0][1] * c[1][2] - c[0][2] * c[1][1]))
+        if det < 0.0:
+            return True
+    return False
+
+
 def deform(e, method, matrices, out=None):
     """Skin with e's bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is in."""
+    if method == 'DQS' and e.bone_rest != e.want_bone_rest and any_scaled(matrices):
+        _make_bind(e, keep_rest=True)
     if e.to_mesh is None:
         return e.bind.deform(native.context(), method, matrices, out)
     e.tmp = e.bind.deform(native.context(), method, matrices, e.tmp if e.tmp is not None and len(e.tmp) == 3 *

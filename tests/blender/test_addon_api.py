@@ -103,6 +103,27 @@ class ApiTest(unittest.TestCase):
         ref = rig.blender_reference(self.obj, 'DQS')
         self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['DQS'])
 
+    def test_moving_armature_object(self):
+        skinlab.add(self.obj, method='LBS')
+        binds = skinlab.status(self.obj)["bind_count"]
+        for x in (0.3, -0.4, 0.8):
+            self.arm.location.x = x
+            self.arm.rotation_euler.z = x
+            bpy.context.view_layer.update()
+            ref = rig.blender_reference(self.obj, 'LBS')
+            self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
+        self.assertEqual(skinlab.status(self.obj)["bind_count"], binds)  # moving objects costs no bind
+        # DQS with a scaled bone reads the bone rest frames, which moved with the armature: one bind for it.
+        self.obj.skinlab.method = 'DQS'
+        self.arm.pose.bones["upper"].scale = (1.3, 0.8, 1.1)
+        bpy.context.view_layer.update()
+        self.assertEqual(skinlab.status(self.obj)["bind_count"], binds + 1)
+        got = rig.evaluated(self.obj)
+        self.assertLess(rig.max_error(got, skinlab.deform(self.obj)) / self.diag, 1e-6)
+        if bpy.app.version >= (4, 3, 0):  # 3.4 splits the scale of a bone otherwise (see BLENDER-NOTES)
+            ref = rig.blender_reference(self.obj, 'DQS')
+            self.assertLessEqual(rig.max_error(got, ref) / self.diag, rig.TOL['DQS'])
+
     def test_add_twice_updates(self):
         skinlab.add(self.obj, method='LBS')
         mod = skinlab.add(self.obj, method='DQS')
