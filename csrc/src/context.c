@@ -40,7 +40,7 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
     ctx->mats = alloc_table(n_tab * SKL_MAT_FLOATS);
     ctx->dqs = alloc_table(n_tab * SKL_DQ_FLOATS);
     ctx->scales = alloc_table(n_tab * SKL_MAT_FLOATS);
-    ctx->pair_dqs = alloc_table((size_t)SKL_MAX_PAIRS * SKL_DQ_FLOATS);
+    ctx->pair_dqs = alloc_table((size_t)SKL_MAX_PAIRS * SKL_PAIR_SCALED_FLOATS);
     if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs) {
         free(ctx->mats);
         free(ctx->dqs);
@@ -129,7 +129,10 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
                       : (nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar);
         else
             fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
-        if (avx2 && bind->pairs) skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
+        if (avx2 && bind->pairs) {
+            if (scaled) skl_pose_pairs_scaled(ctx->pair_dqs, ctx->dqs, ctx->scales, bind);
+            else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
+        }
     }
     skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm};
     skl_pool_run(&ctx->pool, fn, &args, bind->n_chunks);

@@ -18,6 +18,8 @@
 #define SKL_MAT_FLOATS 16u
 /* Most distinct (strongest bone, bone) pairs a bind keeps a sign table for (uint16 indices). */
 #define SKL_MAX_PAIRS 65536u
+/* Floats a pair takes in the scaled-DQS pair table (see skl_pose_pairs_scaled). */
+#define SKL_PAIR_SCALED_FLOATS 32u
 #define SKL_DQ_FLOATS 8u
 /* Bounds on values derived per call for scaled DQS bones (scale matrix entries, dual parts): keeping them below
  * these keeps every later product in a vertex finite (see pose.c). */
@@ -54,7 +56,8 @@ typedef struct skl_kernel_args {
     const float *mats;   /* LBS: (n_bones+1) x 16, column layout c0 c1 c2 c3, 4th row 0 */
     const float *dqs;    /* DQS: (n_bones+1) x 8, real (w x y z) then dual (w x y z) */
     const float *scales; /* scaled DQS: (n_bones+1) x 16 column layout of each bone's scale matrix SC */
-    const float *pair_dqs; /* DQS with bind->pairs: n_pairs x 8, each pair's signed dual quaternion */
+    const float *pair_dqs; /* DQS with bind->pairs: n_pairs x 8, each pair's signed dual quaternion; scaled DQS:
+                            * n_pairs x 32 (skl_pose_pairs_scaled) */
     float *out_pos;
     float *out_nrm; /* may be NULL */
 } skl_kernel_args;
@@ -87,7 +90,7 @@ struct skl_context {
     float *mats;   /* (SKL_MAX_BONES + 1) x 16, aligned */
     float *dqs;    /* (SKL_MAX_BONES + 1) x 8, aligned */
     float *scales; /* (SKL_MAX_BONES + 1) x 16, aligned */
-    float *pair_dqs; /* SKL_MAX_PAIRS x 8, aligned */
+    float *pair_dqs; /* SKL_MAX_PAIRS x SKL_PAIR_SCALED_FLOATS, aligned */
 };
 
 /* pool.c */
@@ -100,6 +103,9 @@ int32_t skl_validate_matrices(const float *m, size_t n_bones);
 void skl_pose_lbs(float *mats, const float *m, size_t n_bones);
 /* Each sign pair's dual quaternion, signed against its strongest bone's (after skl_pose_dqs). */
 void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bind);
+/* Scaled DQS: per pair, 32 floats: the signed real part (4); the signed dual part as an affine map of the rest
+ * position, dual(p) = G [p; 1], 4 columns of (w x y z) (16); the bone's SC 3x3 columns, unsigned (3 x 4). */
+void skl_pose_pairs_scaled(float *pair_tab, const float *dqs, const float *scales, const struct skl_bind *bind);
 /* Fills dqs (and scales, for every bone) and sets *any_scaled when some bone needs the scale split. */
 int32_t skl_pose_dqs(float *dqs, float *scales, int *any_scaled, const float *m, const struct skl_bind *bind);
 

@@ -9,18 +9,16 @@
 
 #include <immintrin.h>
 
-#define AVX2 __attribute__((target("avx2,fma")))
+#define AVX2        __attribute__((target("avx2,fma")))
 #define AVX2_INLINE static inline __attribute__((always_inline, target("avx2,fma")))
 
-int skl_cpu_has_avx2(void)
-{
+int skl_cpu_has_avx2(void) {
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 }
 
 /* xyz of r to o; the full 16-byte store when the 4th float may be clobbered. */
-AVX2_INLINE void store3(float *o, __m128 r, int full)
-{
+AVX2_INLINE void store3(float *o, __m128 r, int full) {
     if (full) {
         _mm_storeu_ps(o, r);
     } else {
@@ -30,8 +28,7 @@ AVX2_INLINE void store3(float *o, __m128 r, int full)
 }
 
 /* 8x8 transpose: on return r[e] lane l = input r[l] lane e. */
-AVX2_INLINE void transpose8(__m256 r[8])
-{
+AVX2_INLINE void transpose8(__m256 r[8]) {
     __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
     __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
     __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
@@ -51,8 +48,7 @@ AVX2_INLINE void transpose8(__m256 r[8])
 }
 
 /* xyz of 8 consecutive vertices into x, y, z (lane l = vertex l). Reads 4 floats past vertex 7 (the bind pads). */
-AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z)
-{
+AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z) {
     __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
     __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 3)), _mm_loadu_ps(p + 15), 1);
     __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 6)), _mm_loadu_ps(p + 18), 1);
@@ -66,16 +62,15 @@ AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z)
 
 /* The first n (1..8) vertices of x, y, z to o, in vertex order so each 16-byte store's overhang is rewritten by
  * the next; more: whether the chunk goes on after this group (then vertex 7 may overhang too). */
-AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more)
-{
+AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more) {
     __m256 t0 = _mm256_unpacklo_ps(x, y), t1 = _mm256_unpackhi_ps(x, y);
     __m256 t2 = _mm256_unpacklo_ps(z, z), t3 = _mm256_unpackhi_ps(z, z);
     __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
     __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
     __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
     __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
-    __m128 v[8] = {_mm256_castps256_ps128(r0), _mm256_castps256_ps128(r1), _mm256_castps256_ps128(r2),
-                   _mm256_castps256_ps128(r3), _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
+    __m128 v[8] = {_mm256_castps256_ps128(r0),   _mm256_castps256_ps128(r1),   _mm256_castps256_ps128(r2),
+                   _mm256_castps256_ps128(r3),   _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
                    _mm256_extractf128_ps(r2, 1), _mm256_extractf128_ps(r3, 1)};
     if (n == 8) {
         for (int l = 0; l < 7; l++) _mm_storeu_ps(o + 3 * l, v[l]);
@@ -87,12 +82,11 @@ AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, in
 
 /* Unit vector or zero, as store_unit in the scalar kernels: scale by the largest component, then normalise (true
  * division and square root, so a unit rest normal comes back unchanged). */
-AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m256 *oz)
-{
+AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m256 *oz) {
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
     const __m256 tiny = _mm256_set1_ps(1e-30f), one = _mm256_set1_ps(1.0f);
-    __m256 m = _mm256_max_ps(_mm256_and_ps(x, abs_mask), _mm256_max_ps(_mm256_and_ps(y, abs_mask),
-                                                                       _mm256_and_ps(z, abs_mask)));
+    __m256 m = _mm256_max_ps(_mm256_and_ps(x, abs_mask),
+                             _mm256_max_ps(_mm256_and_ps(y, abs_mask), _mm256_and_ps(z, abs_mask)));
     __m256 ok = _mm256_cmp_ps(m, tiny, _CMP_GT_OQ);
     /* s = 2^-e with e the exponent of m: an exact scaling (no division), largest component in [1, 2) */
     const __m256i e = _mm256_and_si256(_mm256_castps_si256(_mm256_max_ps(m, tiny)), _mm256_set1_epi32(0x7F800000));
@@ -107,8 +101,7 @@ AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m25
     return _mm256_mul_ps(x, il);
 }
 
-AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
-{
+AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
     const __m256i lo_hi = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
     const __m256i zz = _mm256_set1_epi32(2);
@@ -165,9 +158,12 @@ AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             __m256 px, py, pz, nx, ny, nz;
             load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
             load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
-            const __m256 ox = _mm256_fmadd_ps(A01[0], px, _mm256_fmadd_ps(A01[4], py, _mm256_fmadd_ps(A23[0], pz, A23[4])));
-            const __m256 oy = _mm256_fmadd_ps(A01[1], px, _mm256_fmadd_ps(A01[5], py, _mm256_fmadd_ps(A23[1], pz, A23[5])));
-            const __m256 oz = _mm256_fmadd_ps(A01[2], px, _mm256_fmadd_ps(A01[6], py, _mm256_fmadd_ps(A23[2], pz, A23[6])));
+            const __m256 ox =
+                _mm256_fmadd_ps(A01[0], px, _mm256_fmadd_ps(A01[4], py, _mm256_fmadd_ps(A23[0], pz, A23[4])));
+            const __m256 oy =
+                _mm256_fmadd_ps(A01[1], px, _mm256_fmadd_ps(A01[5], py, _mm256_fmadd_ps(A23[1], pz, A23[5])));
+            const __m256 oz =
+                _mm256_fmadd_ps(A01[2], px, _mm256_fmadd_ps(A01[6], py, _mm256_fmadd_ps(A23[2], pz, A23[6])));
             store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
             /* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns */
             const __m256 a0x = A01[0], a0y = A01[1], a0z = A01[2], a1x = A01[4], a1y = A01[5], a1z = A01[6];
@@ -193,8 +189,7 @@ AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
 
 /* Real (off 0) or dual (off 4) parts of the dual quaternions of the bones idx[0..7] into 4 registers, one a
  * component, lane l = bone idx[l]. */
-AVX2_INLINE void load_half(const float *dqs, const uint16_t *idx, int off, __m256 out[4])
-{
+AVX2_INLINE void load_half(const float *dqs, const uint16_t *idx, int off, __m256 out[4]) {
     __m256 r[4];
     for (int l = 0; l < 4; l++)
         r[l] = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(dqs + SKL_DQ_FLOATS * idx[l] + off)),
@@ -207,8 +202,7 @@ AVX2_INLINE void load_half(const float *dqs, const uint16_t *idx, int off, __m25
     out[3] = _mm256_shuffle_ps(t1, t3, 0xEE);
 }
 
-AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
-{
+AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
     const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
     const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
@@ -249,8 +243,9 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
                     __m256 d[4];
                     load_half(a->dqs, bo + 8 * j, 0, d);
                     /* sign against the strongest influence, the dot summed (0+2)+(1+3) as the scalar kernel does */
-                    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d[0], q0[0]), _mm256_mul_ps(d[2], q0[2])),
-                                                     _mm256_add_ps(_mm256_mul_ps(d[1], q0[1]), _mm256_mul_ps(d[3], q0[3])));
+                    const __m256 dot =
+                        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d[0], q0[0]), _mm256_mul_ps(d[2], q0[2])),
+                                      _mm256_add_ps(_mm256_mul_ps(d[1], q0[1]), _mm256_mul_ps(d[3], q0[3])));
                     const __m256 ws = _mm256_xor_ps(_mm256_loadu_ps(w + 8 * j),
                                                     _mm256_and_ps(_mm256_cmp_ps(dot, zero, _CMP_LT_OQ), sign));
                     for (int e = 0; e < 4; e++) acc[e] = _mm256_fmadd_ps(ws, d[e], acc[e]);
@@ -269,9 +264,12 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
             const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
             const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
-            const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
-            const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
-            const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
+            const __m256 rx =
+                _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
+            const __m256 ry =
+                _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
+            const __m256 rz =
+                _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
             store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
                        _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
             if (with_normals) {
@@ -298,8 +296,7 @@ AVX2 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_c
 /* Signed real and dual parts of slot j for the 8 lanes: from the pair table when the bind has one, else signed
  * here against the strongest influence (q0, the lanes' slot-0 real parts), with the scalar kernels' dot order. */
 AVX2_INLINE __m256 signed_slot(const skl_kernel_args *a, const uint16_t *bo, const uint16_t *pg, const float *w,
-                               size_t j, const __m256 q0[4], __m256 real[4], __m256 dual[4])
-{
+                               size_t j, const __m256 q0[4], __m256 real[4], __m256 dual[4]) {
     const __m256 ws = _mm256_loadu_ps(w + 8 * j);
     if (pg) {
         load_half(a->pair_dqs, pg + 8 * j, 0, real);
@@ -322,8 +319,7 @@ AVX2_INLINE __m256 signed_slot(const skl_kernel_args *a, const uint16_t *bo, con
 /* DQS with Blender's scale split (see the scalar kernel): each bone's scale matrix SC moves the vertex, and the
  * move d = SC p - p goes into that bone's dual part, dual += 0.5 q (0, d); normals get the cofactor of the blended
  * SC, then the blended rotation. 8 vertices a lane; the SC columns are transposed in registers. */
-AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
-{
+AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
     const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f), half = _mm256_set1_ps(0.5f);
     for (size_t c = c0; c < c1; c++) {
@@ -339,48 +335,88 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
             const size_t v = v0 + g;
             __m256 px, py, pz;
             load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
-            __m256 q0[4];
-            load_half(a->dqs, bo, 0, q0);
             __m256 acc[8], S[9];
-            for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
-            for (int e = 0; e < 9; e++) S[e] = _mm256_setzero_ps();
-            for (size_t j = 0; j < k; j++) {
-                __m256 q[4], d[4], C01[8], C23[8];
-                const __m256 ws = signed_slot(a, bo, pg, w, j, q0, q, d);
-                for (int l = 0; l < 8; l++) {
-                    const float *C = a->scales + SKL_MAT_FLOATS * bo[8 * j + (size_t)l];
-                    C01[l] = _mm256_load_ps(C);
-                    C23[l] = _mm256_load_ps(C + 8);
+            if (pg) {
+                /* Pair table: per lane, blend the signed real part, the dual part's affine map G and the unsigned
+                 * SC (4 FMAs a slot, as LBS), transpose once, then dual = G [p; 1]. */
+                __m256 R0[8], R1[8], R2[8], R3[8];
+                for (size_t l = 0; l < 8; l++) {
+                    __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+                    for (size_t j = 0; j < k; j++) {
+                        const float *T = a->pair_dqs + SKL_PAIR_SCALED_FLOATS * pg[8 * j + l];
+                        const __m256 wj = _mm256_broadcast_ss(w + 8 * j + l);
+                        s0 = _mm256_fmadd_ps(wj, _mm256_load_ps(T), s0);
+                        s1 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 8), s1);
+                        s2 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 16), s2);
+                        if (with_normals) s3 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 24), s3);
+                    }
+                    R0[l] = s0, R1[l] = s1, R2[l] = s2, R3[l] = s3;
                 }
-                transpose8(C01); /* c0x c0y c0z - c1x c1y c1z - */
-                transpose8(C23); /* c2x c2y c2z - c3x c3y c3z - */
-                /* m = SC p - p */
-                const __m256 mx = _mm256_fmadd_ps(C01[0], px, _mm256_fmadd_ps(C01[4], py, _mm256_fmadd_ps(C23[0], pz, _mm256_sub_ps(C23[4], px))));
-                const __m256 my = _mm256_fmadd_ps(C01[1], px, _mm256_fmadd_ps(C01[5], py, _mm256_fmadd_ps(C23[1], pz, _mm256_sub_ps(C23[5], py))));
-                const __m256 mz = _mm256_fmadd_ps(C01[2], px, _mm256_fmadd_ps(C01[6], py, _mm256_fmadd_ps(C23[2], pz, _mm256_sub_ps(C23[6], pz))));
-                /* dual + 0.5 q (0, m): w part -(qv . m), vector part qw m + qv x m */
-                const __m256 hw = _mm256_fmadd_ps(q[1], mx, _mm256_fmadd_ps(q[2], my, _mm256_mul_ps(q[3], mz)));
-                const __m256 hx = _mm256_fmadd_ps(q[0], mx, _mm256_fmsub_ps(q[2], mz, _mm256_mul_ps(q[3], my)));
-                const __m256 hy = _mm256_fmadd_ps(q[0], my, _mm256_fmsub_ps(q[3], mx, _mm256_mul_ps(q[1], mz)));
-                const __m256 hz = _mm256_fmadd_ps(q[0], mz, _mm256_fmsub_ps(q[1], my, _mm256_mul_ps(q[2], mx)));
-                d[0] = _mm256_fnmadd_ps(half, hw, d[0]);
-                d[1] = _mm256_fmadd_ps(half, hx, d[1]);
-                d[2] = _mm256_fmadd_ps(half, hy, d[2]);
-                d[3] = _mm256_fmadd_ps(half, hz, d[3]);
+                transpose8(R0); /* w x y z | G0 (w x y z) */
+                transpose8(R1); /* G1 | G2 */
+                transpose8(R2); /* G3 | S0 (x y z -) */
                 for (int e = 0; e < 4; e++) {
-                    acc[e] = _mm256_fmadd_ps(ws, q[e], acc[e]);
-                    acc[4 + e] = _mm256_fmadd_ps(ws, d[e], acc[4 + e]);
+                    acc[e] = R0[e];
+                    acc[4 + e] = _mm256_fmadd_ps(R0[4 + e], px,
+                                                 _mm256_fmadd_ps(R1[e], py, _mm256_fmadd_ps(R1[4 + e], pz, R2[e])));
                 }
-                if (with_normals) { /* blended scale matrix, weights unsigned */
-                    S[0] = _mm256_fmadd_ps(ws, C01[0], S[0]);
-                    S[1] = _mm256_fmadd_ps(ws, C01[1], S[1]);
-                    S[2] = _mm256_fmadd_ps(ws, C01[2], S[2]);
-                    S[3] = _mm256_fmadd_ps(ws, C01[4], S[3]);
-                    S[4] = _mm256_fmadd_ps(ws, C01[5], S[4]);
-                    S[5] = _mm256_fmadd_ps(ws, C01[6], S[5]);
-                    S[6] = _mm256_fmadd_ps(ws, C23[0], S[6]);
-                    S[7] = _mm256_fmadd_ps(ws, C23[1], S[7]);
-                    S[8] = _mm256_fmadd_ps(ws, C23[2], S[8]);
+                if (with_normals) {
+                    transpose8(R3); /* S1 (x y z -) | S2 (x y z -) */
+                    for (int e = 0; e < 3; e++) {
+                        S[e] = R2[4 + e];
+                        S[3 + e] = R3[e];
+                        S[6 + e] = R3[4 + e];
+                    }
+                }
+            } else {
+                __m256 q0[4];
+                load_half(a->dqs, bo, 0, q0);
+                for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
+                for (int e = 0; e < 9; e++) S[e] = _mm256_setzero_ps();
+                for (size_t j = 0; j < k; j++) {
+                    __m256 q[4], d[4], C01[8], C23[8];
+                    const __m256 ws = signed_slot(a, bo, pg, w, j, q0, q, d);
+                    for (int l = 0; l < 8; l++) {
+                        const float *C = a->scales + SKL_MAT_FLOATS * bo[8 * j + (size_t)l];
+                        C01[l] = _mm256_load_ps(C);
+                        C23[l] = _mm256_load_ps(C + 8);
+                    }
+                    transpose8(C01); /* c0x c0y c0z - c1x c1y c1z - */
+                    transpose8(C23); /* c2x c2y c2z - c3x c3y c3z - */
+                    /* m = SC p - p */
+                    const __m256 mx = _mm256_fmadd_ps(
+                        C01[0], px,
+                        _mm256_fmadd_ps(C01[4], py, _mm256_fmadd_ps(C23[0], pz, _mm256_sub_ps(C23[4], px))));
+                    const __m256 my = _mm256_fmadd_ps(
+                        C01[1], px,
+                        _mm256_fmadd_ps(C01[5], py, _mm256_fmadd_ps(C23[1], pz, _mm256_sub_ps(C23[5], py))));
+                    const __m256 mz = _mm256_fmadd_ps(
+                        C01[2], px,
+                        _mm256_fmadd_ps(C01[6], py, _mm256_fmadd_ps(C23[2], pz, _mm256_sub_ps(C23[6], pz))));
+                    /* dual + 0.5 q (0, m): w part -(qv . m), vector part qw m + qv x m */
+                    const __m256 hw = _mm256_fmadd_ps(q[1], mx, _mm256_fmadd_ps(q[2], my, _mm256_mul_ps(q[3], mz)));
+                    const __m256 hx = _mm256_fmadd_ps(q[0], mx, _mm256_fmsub_ps(q[2], mz, _mm256_mul_ps(q[3], my)));
+                    const __m256 hy = _mm256_fmadd_ps(q[0], my, _mm256_fmsub_ps(q[3], mx, _mm256_mul_ps(q[1], mz)));
+                    const __m256 hz = _mm256_fmadd_ps(q[0], mz, _mm256_fmsub_ps(q[1], my, _mm256_mul_ps(q[2], mx)));
+                    d[0] = _mm256_fnmadd_ps(half, hw, d[0]);
+                    d[1] = _mm256_fmadd_ps(half, hx, d[1]);
+                    d[2] = _mm256_fmadd_ps(half, hy, d[2]);
+                    d[3] = _mm256_fmadd_ps(half, hz, d[3]);
+                    for (int e = 0; e < 4; e++) {
+                        acc[e] = _mm256_fmadd_ps(ws, q[e], acc[e]);
+                        acc[4 + e] = _mm256_fmadd_ps(ws, d[e], acc[4 + e]);
+                    }
+                    if (with_normals) { /* blended scale matrix, weights unsigned */
+                        S[0] = _mm256_fmadd_ps(ws, C01[0], S[0]);
+                        S[1] = _mm256_fmadd_ps(ws, C01[1], S[1]);
+                        S[2] = _mm256_fmadd_ps(ws, C01[2], S[2]);
+                        S[3] = _mm256_fmadd_ps(ws, C01[4], S[3]);
+                        S[4] = _mm256_fmadd_ps(ws, C01[5], S[4]);
+                        S[5] = _mm256_fmadd_ps(ws, C01[6], S[5]);
+                        S[6] = _mm256_fmadd_ps(ws, C23[0], S[6]);
+                        S[7] = _mm256_fmadd_ps(ws, C23[1], S[7]);
+                        S[8] = _mm256_fmadd_ps(ws, C23[2], S[8]);
+                    }
                 }
             }
             const __m256 W = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
@@ -390,9 +426,12 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
             const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
             const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
             const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
-            const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
-            const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
-            const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
+            const __m256 rx =
+                _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
+            const __m256 ry =
+                _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
+            const __m256 rz =
+                _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
             store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
                        _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
             if (with_normals) {

@@ -657,11 +657,13 @@ static void test_many_bone_pairs_agree(void)
     skl_bind *b = bind_mesh(&m, NULL);
     skl_context *cs = new_ctx(2, SKL_CONTEXT_FORCE_SCALAR), *cv = new_ctx(2, 0);
     float *mats = malloc(2000 * 12 * sizeof(float));
-    random_rigid(mats, 2000, 3.0f);
     float *p1 = alloc_out(m.n), *n1 = alloc_out(m.n), *p2 = alloc_out(m.n), *n2 = alloc_out(m.n);
-    for (int method = 0; method < 2; method++) {
-        CHECK_RC(skl_deform(cs, b, method, mats, 2000, p1, n1, m.n), SKL_OK);
-        CHECK_RC(skl_deform(cv, b, method, mats, 2000, p2, n2, m.n), SKL_OK);
+    for (int method = 0; method < 3; method++) { /* LBS, DQS, DQS with scaled bones */
+        if (method == 2) scaled_pose(mats, 2000);
+        else random_rigid(mats, 2000, 3.0f);
+        const int32_t mm = method == 2 ? SKL_METHOD_DQS : method;
+        CHECK_RC(skl_deform(cs, b, mm, mats, 2000, p1, n1, m.n), SKL_OK);
+        CHECK_RC(skl_deform(cv, b, mm, mats, 2000, p2, n2, m.n), SKL_OK);
         double e = 0;
         for (size_t i = 0; i < 3 * m.n; i++) e = fmax(e, fmax(fabs(p1[i] - p2[i]), fabs(n1[i] - n2[i])));
         CHECK(e < 1e-5);
