@@ -33,7 +33,8 @@ struct skl_bind {
     size_t n_influences; /* kept influences (rest vertices count 0) */
     size_t n_slots;      /* influence slots in the layout, padding included */
     size_t memory_bytes;
-    float *rest_pos;     /* 3 * round8(n_vertices) + 4: whole groups of 8, and a 16-byte load of the last one stays inside */
+    float *rest_pos;     /* 3 * round8(n_vertices) + 4: whole groups of 8, and a 16-byte load of the last one
+                          * stays inside */
     float *rest_nrm;     /* unit or zero rest normals, same size, or NULL */
     float *weights;      /* n_slots: per chunk, groups of 8 vertices, in a group slot-major (see skl_slot);
                           * a vertex's k_c slots sorted by weight descending, then bone ascending */
