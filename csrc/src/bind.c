@@ -396,9 +396,11 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     }
 
     size_t vec_bytes = n_vec * sizeof(float);
+    /* What one deform reads: rest vectors, weights, one index array (LBS reads the bones, DQS the pairs, both
+     * 2 bytes a slot), the chunk table. The bind also keeps the other index array, the pair list and the rest
+     * matrices (per bone, read once a call), which are left out so a streaming estimate is not flattered. */
     b->memory_bytes = vec_bytes * (rest_normals ? 2u : 1u) + slots * (sizeof(float) + sizeof(uint16_t)) +
-                      (b->pairs ? slots * sizeof(uint16_t) + b->n_pairs * 2u * sizeof(uint16_t) : 0u) +
-                      b->n_chunks * (1u + sizeof(size_t)) + (bone_rest ? 24u * n_bones * sizeof(double) : 0u);
+                      b->n_chunks * (1u + sizeof(size_t));
     *out_bind = b;
     return SKL_OK;
 }
