@@ -4,6 +4,7 @@ Shared by test_reference_*.py and test_render*.py. Needs bpy (import it from a B
 """
 import math
 import os
+import warnings
 from array import array
 
 import bpy
@@ -20,8 +21,11 @@ def import_gltf(filename):
     """Empty the scene, import data/gltf/FILENAME; return (mesh objects with an Armature modifier, armature)."""
     try:
         import numpy
-        # Debian 12's numpy 1.24 dropped numpy.bool, which the 3.4 glTF importer still uses.
-        if not hasattr(numpy, "bool") or numpy.bool is not bool:
+        # Debian 12's numpy 1.24 dropped numpy.bool, which the 3.4 glTF importer still uses (numpy 2 has it again).
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # 1.24 warns on the look-up itself
+            missing = not hasattr(numpy, "bool")
+        if missing:
             numpy.bool = bool
     except ImportError:
         pass  # the importer itself then reports that numpy is missing
