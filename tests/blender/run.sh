@@ -69,6 +69,10 @@ EOF
 
 mkdir -p "$LOGS"
 status=0
+# One run at a time in this checkout: the engineers share build/, and two runs would write the same logs and
+# scratch files. A second run waits for the first.
+exec 9>"$LOGS/.run.lock"
+if ! flock -n 9; then echo "run.sh: another tests/blender/run.sh is running here; waiting for it"; flock 9; fi
 
 # Which Blenders: all that are there; CI needs all three.
 # blender-chroot.sh passes SKINLAB_* variables into the chroot unquoted: one with a space ("host sid") would break
@@ -133,7 +137,7 @@ for j in "${JOBS[@]}"; do echo "$j"; done | sort -r -k1,1 | while read -r name v
   b=$(basename "$file" .py)
   rm -f "$LOGS/$name/$b.result"  # never report a previous run's result
   printf '%s\0%s\0%s\0%s\0' "$name" "$file" "$LOGS/$name/$b.log" "$LOGS/$name/$b.result"
-done | xargs -0 -r -n 4 -P "${SKINLAB_TEST_JOBS:-2}" "$HERE/run.sh" --one
+done | xargs -0 -r -n 4 -P "${SKINLAB_TEST_JOBS:-2}" "$HERE/run.sh" --one 9>&-  # the Blenders need not hold the lock
 
 # Report, one line a (Blender, file), in a stable order.
 P=0; F=0; S=0

@@ -25,7 +25,8 @@ from mathutils import Vector  # noqa: E402
 
 import reference as ref  # noqa: E402
 
-OUT = os.path.join(common.SCRATCH, "render")
+# One folder a process: a second run of this file (another engineer's) must not delete this one's frames.
+OUT = os.path.join(common.SCRATCH, "render-%d" % os.getpid())
 FRAME = 17                 # the -f frame: mid-stride
 RANGE = (6, 9)             # the -a range
 SIZE = (96, 128)
@@ -179,8 +180,18 @@ class RenderTest(unittest.TestCase):
         obj, arm = build_scene(skinlab)
         cls.paths = save_variants(skinlab, obj, arm)
         cls.rest = pixels(render(cls.paths["rest"], "rest", [FRAME], False)[FRAME])
+        cls.unfinished = 0
+
+    @classmethod
+    def tearDownClass(cls):
+        # Keep the frames of a failed run for a look; otherwise leave nothing behind.
+        if cls.unfinished == 0:
+            shutil.rmtree(OUT, ignore_errors=True)
+        else:
+            print("render test: frames kept in %s" % OUT)
 
     def check(self, method, frames):
+        type(self).unfinished += 1
         tag = "%s_%s" % (method, "f" if len(frames) == 1 else "a")
         want = render(self.paths["ref_" + method], "ref_" + tag, frames, False)
         got = render(self.paths["skin_" + method], "skin_" + tag, frames, True)
@@ -207,6 +218,7 @@ class RenderTest(unittest.TestCase):
                 self.assertGreater(swapped, 10 * MAX_DIFF_PIXELS, "frame %d: LBS and DQS render alike" % f)
             self.assertLessEqual(off, MAX_DIFF_PIXELS, "%s frame %d: %.4f of pixels differ (max channel diff %.3f)"
                                  % (method, f, off, worst))
+        type(self).unfinished -= 1
 
     def test_frame_lbs(self):
         self.check('LBS', [FRAME])
