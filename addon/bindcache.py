@@ -7,8 +7,10 @@ mesh as it is now, so a bind of the wrong size never reaches C.
 
 Rebuild rules: a changed topology signature (vertex, edge, face or loop count, vertex group names, deform bones,
 armature) re-reads everything; a "check" (after weight painting, leaving Edit Mode, undo, reload) re-reads the
-weights and rest positions and rebuilds only if they differ; a changed bone rest matrix in mesh space (the objects
-moved relative to each other) rebuilds the C bind from the arrays already read.
+weights and rest positions and rebuilds only if they differ. When the objects move relative to each other the bone
+rest frames in mesh space move too: the C bind is made again from the arrays already read, but only once a DQS pose
+has a scaled bone (the library reads the frames for nothing else). A placement that is no similarity (non-uniform
+scale or shear between mesh and armature) binds in armature space, as Blender computes, and maps the result back.
 """
 from array import array
 
