@@ -7,7 +7,8 @@ This process builds the scene (CesiumMan walking, orthographic camera, Workbench
 then renders each in a fresh Blender of the same version. The Skinlab ones get the add-on enabled on the command
 line after the file is loaded (--python-expr, then -f), as a render farm would. The rendered PNGs are read back
 here with bpy.data.images.load. Pass: each Skinlab frame equals the Armature modifier's within a tiny tolerance,
-and the frames differ from the rest pose and from each other (so the test can fail).
+and the frames differ from the rest pose and from each other, and the Skinlab file rendered without the add-on
+differs (so the test can fail).
 """
 import os
 import sys
@@ -225,6 +226,17 @@ class RenderTest(unittest.TestCase):
 
     def test_frame_dqs(self):
         self.check('DQS', [FRAME])
+
+    def test_without_addon_is_wrong(self):
+        # The control: the Skinlab file rendered without the add-on shows the pose it was saved with (another
+        # frame), so the matches above are the add-on's work in the render process.
+        type(self).unfinished += 1
+        want = pixels(render(self.paths["ref_DQS"], "ref_DQS_f", [FRAME], False)[FRAME])
+        stale = pixels(render(self.paths["skin_DQS"], "noaddon_DQS_f", [FRAME], False)[FRAME])
+        off = diff(want, stale)[1]
+        print("  render without the add-on: %.4f of pixels differ from the reference" % off)
+        self.assertGreater(off, 10 * MAX_DIFF_PIXELS, "the saved file renders right without the add-on")
+        type(self).unfinished -= 1
 
     def test_animation_dqs(self):
         self.check('DQS', list(range(RANGE[0], RANGE[1] + 1)))
