@@ -131,6 +131,36 @@ for j in "${NA[@]}"; do
   echo "n/a   $1 $2  $3  ($(sed -n 's/^# skinlab-blender:[[:space:]]*//p' "$REPO/tests/blender/$3" | head -n 1) only)"
 done
 
+# The protocol itself, on each Blender: a file whose test fails must make Blender exit 1 and a passing one exit 0
+# (common.main's sys.exit), or no result below could be trusted.
+PROBE="$LOGS/protocol"
+mkdir -p "$PROBE"
+for kind in pass fail; do
+  cat >"$PROBE/probe_$kind.py" <<EOF
+import os, sys
+sys.path.insert(0, "$HERE")
+import common, unittest
+class Probe(unittest.TestCase):
+    def test_it(self):
+        self.assertEqual(1, 1 if "$kind" == "pass" else 2)
+common.main()
+EOF
+done
+for l in "${FOUND[@]}"; do
+  name=${l%% *}; ver=${l#* }
+  [ -n "$ver" ] && [ "$ver" != "$name" ] || continue
+  for kind in pass fail; do
+    unshare --mount --propagation private "$BLENDER_TOOL" run "$name" --background --factory-startup \
+      --python-exit-code 1 --python "$PROBE/probe_$kind.py" >"$PROBE/$name-$kind.log" 2>&1 </dev/null
+    rc=$?; want=0; [ $kind = fail ] && want=1
+    if [ $rc -ne $want ]; then
+      echo "FAIL  $name: a test file that should $kind exits $rc, not $want (see ${PROBE#"$REPO"/}/$name-$kind.log)"
+      BROKEN=$((BROKEN + 1))
+    fi
+  done
+done
+echo "run.sh: protocol checked on each Blender (a failing test file exits 1, a passing one 0)"
+
 t0=$(date +%s)
 for j in "${JOBS[@]}"; do echo "$j"; done | sort -r -k1,1 | while read -r name ver file; do
   mkdir -p "$LOGS/$name"
