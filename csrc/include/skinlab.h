@@ -63,12 +63,23 @@ typedef enum skl_result {
     SKL_ERR_OUT_OF_MEMORY = 11,
     SKL_ERR_THREADS = 12,            /* the worker pool could not be started */
     SKL_ERR_BUSY = 13,               /* the context is already running a call on another thread */
-    SKL_RESULT_COUNT_ = 14
+    SKL_ERR_NO_CENTERS = 14,         /* SKL_METHOD_COR on a bind whose centres were never computed */
+    SKL_ERR_TRIANGLES = 15,          /* a triangle names a vertex >= n_vertices, or one vertex twice */
+    SKL_RESULT_COUNT_ = 16
 } skl_result;
 
 typedef enum skl_method {
     SKL_METHOD_LBS = 0, /* linear blend skinning; normals by the cofactor of the blended 3x3 */
-    SKL_METHOD_DQS = 1  /* dual quaternion linear blending (Kavan et al. 2007), scale as Blender 5.2 does it */
+    SKL_METHOD_DQS = 1, /* dual quaternion linear blending (Kavan et al. 2007), scale as Blender 5.2 does it */
+    /* Per-vertex mix p' = (1 - b) LBS(p) + b DQS(p), b the vertex's blend factor from the bind options (0 = LBS,
+     * 1 = DQS; ufbx's BLENDED_DQ_LINEAR, Maya's Weight Blended); normals mixed the same way, then unit length.
+     * A vertex with b = 0 or 1 gets exactly the LBS or DQS result. */
+    SKL_METHOD_BLEND = 2,
+    /* Optimized Centers of Rotation (Le and Hodgins, SIGGRAPH 2016): p' = R(q) (p - c) + sum_j w_j M_j c, with c the
+     * vertex's centre from skl_bind_compute_cor and q the normalised blend of the bones' rotation quaternions (each
+     * signed against the strongest, as DQS; the rotation of a scaled bone as DQS splits it); normals R(q) n.
+     * SKL_ERR_NO_CENTERS until skl_bind_compute_cor has run on the bind. */
+    SKL_METHOD_COR = 3
 } skl_method;
 
 /* Context flags. */
@@ -81,15 +92,35 @@ typedef enum skl_method {
 typedef struct skl_context skl_context;
 typedef struct skl_bind skl_bind;
 
+/* skl_bind_options.layout: the struct includes the fields after bone_rest. */
+#define SKL_BIND_OPTIONS_LAYOUT_2 2u
+
+/* Defaults of skl_bind_compute_cor (Le and Hodgins 2016): the similarity's sigma and the largest weight difference
+ * along a triangle edge before the edge is subdivided. */
+#define SKL_COR_SIGMA 0.1f
+#define SKL_COR_SUBDIVIDE 0.1f
+
 /* Optional bind settings. Zero-initialise, then set what you need; pass NULL for all defaults. */
 typedef struct skl_bind_options {
     /* Keep only this many largest influences a vertex, renormalised; 0 keeps all (up to SKL_MAX_INFLUENCES). */
     uint32_t max_influences;
-    uint32_t reserved0; /* must be 0 */
+    /* 0: the struct ends at bone_rest (ABI 1's layout; the fields after it are not read). SKL_BIND_OPTIONS_LAYOUT_2:
+     * the fields after bone_rest are read too. Any other value is SKL_ERR_OPTIONS. */
+    union {
+        uint32_t reserved0; /* ABI 1's name */
+        uint32_t layout;
+    };
     /* Optional, n_bones x 12 floats: each bone's rest matrix (bone space to mesh space, 3x4 row-major). DQS uses it
      * to split a posed bone into rotation and scale in the bone's own frame, as Blender does; NULL splits each
      * deform matrix in mesh space. Only bones whose deform matrix has scale, shear or reflection are affected. */
     const float *bone_rest;
+    /* ---- read only when layout == SKL_BIND_OPTIONS_LAYOUT_2 (an ABI-1 caller's struct ends above) ---- */
+    /* Optional, n_vertices floats, each finite and in [0, 1]: SKL_METHOD_BLEND's per-vertex factor (0 = LBS,
+     * 1 = DQS). NULL: every vertex uses blend_factor. A bad value is SKL_ERR_NOT_FINITE or SKL_ERR_OUT_OF_RANGE. */
+    const float *blend_weights;
+    /* SKL_METHOD_BLEND's factor for every vertex when blend_weights is NULL; finite, in [0, 1]; 0 = LBS. */
+    float blend_factor;
+    uint32_t reserved1; /* must be 0 */
 } skl_bind_options;
 
 /* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. */
@@ -139,9 +170,32 @@ SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
  * Reads: bone_matrices[12*n_bones] (n_bones must equal the bind's), the bind.
  * Writes: out_positions[3*n_vertices]; out_normals[3*n_vertices] if not NULL (unit length, or zero where the
  *         deformation is degenerate). n_vertices must equal the bind's. Outputs must not overlap the matrices.
- * Returns SKL_ERR_NO_NORMALS if out_normals is given and the bind has no rest normals. */
+ * Returns SKL_ERR_NO_NORMALS if out_normals is given and the bind has no rest normals; SKL_ERR_NO_CENTERS for
+ * SKL_METHOD_COR on a bind without centres (skl_bind_compute_cor). */
 SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
                            size_t n_bones, float *out_positions, float *out_normals, size_t n_vertices);
+
+/* Optimized Centers of Rotation: computes and stores in the bind each vertex's centre of rotation (SKL_METHOD_COR).
+ * Reads: triangles[3*n_triangles] (vertex indices < the bind's n_vertices; no triangle names a vertex twice; zero
+ *        area is fine and adds nothing), the bind's rest positions and weights. sigma: the similarity kernel's width,
+ *        0 = SKL_COR_SIGMA, else finite in [1e-3, 10]; subdivide: the largest weight difference (max over bones)
+ *        along a triangle edge, longer edges are cut so each piece stays below it, 0 = SKL_COR_SUBDIVIDE, else
+ *        finite in [0.01, 1].
+ * Writes: the bind's centres (replacing earlier ones). A vertex with one bone, or no triangle that shares two of
+ *        its bones, keeps its rest position as centre. Runs on ctx's threads; results bitwise identical whatever
+ *        the thread count. n_triangles may be 0 (every centre is then the rest position).
+ * This is the one call that changes a bind: it must not run while another call uses the bind (on any context).
+ * Errors: SKL_ERR_TRIANGLES (bad index), SKL_ERR_OPTIONS (sigma, subdivide), SKL_ERR_INVALID_SIZE (n_triangles
+ *        above 2^31-1); on error the bind keeps the centres it had (or none). */
+SKL_API int32_t skl_bind_compute_cor(skl_context *ctx, skl_bind *bind, size_t n_triangles, const uint32_t *triangles,
+                                     float sigma, float subdivide);
+
+/* 1 if skl_bind_compute_cor has stored centres in the bind, else 0 (also for NULL). */
+SKL_API uint32_t skl_bind_has_centers(const skl_bind *bind);
+
+/* Copies the bind's centres of rotation to out_centers[3*n_vertices] (n_vertices must equal the bind's).
+ * Returns SKL_ERR_NO_CENTERS if none were computed (nothing written). */
+SKL_API int32_t skl_bind_get_centers(const skl_bind *bind, float *out_centers, size_t n_vertices);
 
 #ifdef __cplusplus
 }

@@ -23,6 +23,8 @@ SKL_API const char *skl_result_string(int32_t code)
     case SKL_ERR_OUT_OF_MEMORY: return "out of memory";
     case SKL_ERR_THREADS: return "the worker pool could not be started";
     case SKL_ERR_BUSY: return "the context is already running a call on another thread";
+    case SKL_ERR_NO_CENTERS: return "SKL_METHOD_COR needs the bind's centres: call skl_bind_compute_cor first";
+    case SKL_ERR_TRIANGLES: return "a triangle names a vertex >= n_vertices, or one vertex twice";
     default: return "unknown result code";
     }
 }
