@@ -5,7 +5,7 @@ Every failure raises SkinlabError with a message that says what to fix; a failed
 """
 import bpy
 
-from . import apply, bindcache, gather, native, props
+from . import apply, bbone, bindcache, gather, native, props
 from .native import SkinlabError
 
 __all__ = ("SkinlabError", "add", "remove", "deform", "status")
@@ -72,6 +72,9 @@ def pose(obj, depsgraph, arm=None):
     except (RuntimeError, ReferenceError) as ex:
         raise SkinlabError("cannot evaluate '%s' / '%s': %s" % (obj.name, arm.name, ex)) from None
     entry = bindcache.ensure(obj, arm, mesh_eval, arm_eval)
+    if entry.bbone is not None:  # B-Bones: one matrix a segment joint (bbone.py)
+        return entry, bbone.pose_matrices(mesh_eval, arm_eval, entry.bone_names, entry.bbone, entry.rest_inv,
+                                          armature_space=entry.to_mesh is not None)
     return entry, gather.pose_matrices(mesh_eval, arm_eval, entry.bone_names, entry.rest_inv,
                                        armature_space=entry.to_mesh is not None)
 
@@ -94,10 +97,9 @@ def add(obj, method='DQS', armature=None):
     arm_mod = gather.armature_modifier_for(obj, arm)
     if arm_mod is None and obj.skinlab.saved_object == arm:
         arm_mod = apply.stood_in_modifier(obj)  # already standing in, its armature detached
-    bad = apply.geometry_changers_before(obj, apply.find_modifier(obj), arm_mod)
-    if bad:
-        raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below the "
-                           "Armature modifier" % ", ".join(bad))
+    problem = apply.stack_problem(obj, apply.find_modifier(obj), arm_mod)
+    if problem:
+        raise SkinlabError(problem)
     check_shared_mesh(obj, arm, method)
     # A trial bind and deform before anything changes: bad weights, groups or a NaN pose raise here and the
     # object stays as it was.

@@ -16,7 +16,7 @@ from array import array
 
 from mathutils import Matrix
 
-from . import gather, native
+from . import bbone, gather, native
 from .native import SkinlabError
 
 
@@ -31,6 +31,7 @@ class Entry:
         self.want_bone_rest = None  # the frames for the objects' placement now
         self.bind_rest = None  # the rest positions the bind was made with (mesh or armature space)
         self.rest_inv = None  # inv(bone.matrix_local) a bone, armature space
+        self.bbone = None  # bbone.Expansion when an influence is on a B-Bone: the bind's bones are its slots
         self.rest_dirty = True  # the armature's rest may have changed (edited, undo, reload)
         self.placement = None  # armature space to mesh space, as a tuple, when bone_rest was made
         # Set when that placement is no similarity (non-uniform scale or shear between mesh and armature): the bind
@@ -119,7 +120,7 @@ def signature(obj, arm):
     mesh = obj.data
     return (len(mesh.vertices), len(mesh.edges), len(mesh.polygons), len(mesh.loops),
             tuple(vg.name for vg in obj.vertex_groups),
-            tuple(gather.deform_bone_names(arm)), key_of(arm))
+            tuple(gather.deform_bone_names(arm)), key_of(arm), bbone.layout_key(arm))
 
 
 def check_mesh(obj):
@@ -145,10 +146,6 @@ def _read(e, obj, arm):
         raise SkinlabError("no vertex group of '%s' names a deform bone of '%s'" % (obj.name, arm.name))
     rest = gather.rest_positions(mesh)
     offsets, bones, weights = gather.influences(mesh, gmap)
-    # Blender deforms these bones by per-segment matrices; Skinlab by the bone's own matrix: say so.
-    bbones = [b.name for b in arm.data.bones if b.use_deform and b.bbone_segments > 1]
-    e.warning = ("B-Bone segments of %s are skinned as plain bones" % ", ".join("'%s'" % n for n in bbones[:3])
-                 + (" and %d more" % (len(bbones) - 3) if len(bbones) > 3 else "")) if bbones else ""
     changed = (bone_names != e.bone_names or rest != e.rest or offsets != e.offsets or bones != e.bones
                or weights != e.weights)
     e.bone_names, e.rest, e.offsets, e.bones, e.weights = bone_names, rest, offsets, bones, weights
@@ -193,11 +190,18 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
             rebuild = True  # another space, or the rest in armature space moved
         e.to_mesh = to_mesh
         e.placement = placement
+        # B-Bones: which segment joints a vertex follows depends on its rest position in armature space, so the
+        # slot expansion is made again whenever the placement, the rest or the weights change.
+        e.bbone = bbone.expand(src_arm, e.bone_names, e.rest, e.offsets, e.bones, e.weights, a.inverted_safe())
+        if e.bbone is not None:
+            e.want_bone_rest = bbone.bone_rest_matrices(a if to_mesh is None else Matrix.Identity(4), src_arm,
+                                                        e.bone_names, e.bbone)
+            rebuild = True
     # A bone_rest that only moved with the objects (same space) waits in want_bone_rest: deform() rebuilds with
     # it when a DQS pose has a scaled bone, the only case the library reads it in.
     if rebuild or e.bind is None:
         _make_bind(e)
-    if e.bind.vertex_count != len(obj.data.vertices) or e.bind.bone_count != len(e.bone_names):
+    if e.bind.vertex_count != len(obj.data.vertices) or e.bind.bone_count != n_slots(e):
         # Cannot happen unless the mesh changed under us between the signature and now; never hand C a bad size.
         e.free()
         raise SkinlabError("the bind of '%s' no longer matches its mesh: rebind" % obj.name)
@@ -222,12 +226,21 @@ def transform_points(points, m, out=None):
         bind.close()
 
 
+def n_slots(e):
+    """The bind's bone count: the deform bones, or the B-Bone expansion's slots."""
+    return len(e.bone_names) if e.bbone is None else e.bbone.n_slots
+
+
 def _make_bind(e, keep_rest=False):
     if not keep_rest or e.bind_rest is None:
         e.bind_rest = e.rest if e.to_mesh is None else transform_points(e.rest, e.to_mesh.inverted_safe())
     e.free()
     e.last_matrices = None
-    e.bind = native.Bind(e.bind_rest, e.offsets, e.bones, e.weights, len(e.bone_names), e.want_bone_rest)
+    x = e.bbone
+    if x is None:
+        e.bind = native.Bind(e.bind_rest, e.offsets, e.bones, e.weights, len(e.bone_names), e.want_bone_rest)
+    else:
+        e.bind = native.Bind(e.bind_rest, x.offsets, x.bones, x.weights, x.n_slots, e.want_bone_rest)
     e.bone_rest = e.want_bone_rest
     e.bind_count += 1
     e.n_vertices = e.bind.vertex_count

@@ -192,12 +192,15 @@ class ErrorTest(unittest.TestCase):
         self.assertTrue(st["error"])
         self.assertIn("Make Single User", st["status"])
 
-    def test_bbone_segments_are_reported(self):
+    def test_bbone_segments_are_skinned_by_segment(self):
+        # B-Bones deform by segment now (bbone.py; test_bbone*.py compare them with Blender): no warning, and the
+        # bind holds one slot a segment joint.
         self.arm.data.bones["upper"].bbone_segments = 4
         skinlab.add(self.obj, method='LBS')
         st = skinlab.status(self.obj)
         self.assertFalse(st["error"])
-        self.assertIn("B-Bone segments of 'upper'", st["status"])
+        self.assertNotIn("plain bones", st["status"])
+        self.assertEqual(st["bones"], len([b for b in self.arm.data.bones if b.use_deform]) + 4)
 
     def test_vertex_count_change_rebinds(self):
         skinlab.add(self.obj, method='LBS')
