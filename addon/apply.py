@@ -15,13 +15,17 @@ MODIFIER = "Skinlab"
 NODE_GROUP = "Skinlab"
 _MARK = "skinlab_node_group"  # custom property that tells our node group from a user's one with the same name
 
-# Modifiers that only move vertices (or edit weights, normals, UVs): the vertex count is the same after them.
-DEFORM_ONLY = frozenset((
+# What a modifier before Skinlab does to the mesh Skinlab overwrites. Skinlab skins the mesh's own coordinates with
+# its own weights, so anything before it that moves vertices or edits weights would be lost; anything else may
+# change the vertex count, and the attribute would no longer line up with the points.
+MOVES_VERTICES = frozenset((
     'ARMATURE', 'CAST', 'CURVE', 'DISPLACE', 'HOOK', 'LAPLACIANDEFORM', 'LATTICE', 'MESH_DEFORM', 'SHRINKWRAP',
-    'SIMPLE_DEFORM', 'SMOOTH', 'CORRECTIVE_SMOOTH', 'LAPLACIANSMOOTH', 'SURFACE_DEFORM', 'WARP', 'WAVE',
-    'VERTEX_WEIGHT_EDIT', 'VERTEX_WEIGHT_MIX', 'VERTEX_WEIGHT_PROXIMITY', 'DATA_TRANSFER', 'NORMAL_EDIT',
-    'WEIGHTED_NORMAL', 'UV_PROJECT', 'UV_WARP', 'MESH_CACHE',
+    'SIMPLE_DEFORM', 'SMOOTH', 'CORRECTIVE_SMOOTH', 'LAPLACIANSMOOTH', 'SURFACE_DEFORM', 'WARP', 'WAVE', 'MESH_CACHE',
+    'SOFT_BODY', 'CLOTH',
 ))
+EDITS_WEIGHTS = frozenset(('VERTEX_WEIGHT_EDIT', 'VERTEX_WEIGHT_MIX', 'VERTEX_WEIGHT_PROXIMITY', 'DATA_TRANSFER'))
+HARMLESS = frozenset(('NORMAL_EDIT', 'WEIGHTED_NORMAL', 'UV_PROJECT', 'UV_WARP'))
+DEFORM_ONLY = MOVES_VERTICES | EDITS_WEIGHTS | HARMLESS  # the vertex count is the same after these
 
 
 def _new_socket(ng, name, in_out):
@@ -110,18 +114,52 @@ def add_modifier(obj, arm_mod):
     return mod
 
 
-def geometry_changers_before(obj, mod=None, arm_mod=None):
-    """Names of the enabled modifiers before Skinlab (or before arm_mod's place when Skinlab is not there yet) that
-    may change the vertex count: the attribute would then no longer line up with the points."""
-    bad = []
+def modifiers_before(obj, mod=None, arm_mod=None):
+    """The enabled modifiers before Skinlab (or before the place after arm_mod, where add() puts it) that change
+    what Skinlab sees: all but the Armature modifier it stands in for and those that touch no position or weight."""
+    stood = arm_mod if arm_mod is not None else stood_in_modifier(obj)
+    out = []
     for m in obj.modifiers:
         if m == mod:
             break
-        if m.type not in DEFORM_ONLY and (m.show_viewport or m.show_render):
-            bad.append("%s (%s)" % (m.name, m.type))
-        if mod is None and m == arm_mod:
+        if m != stood and m.type not in HARMLESS and (m.show_viewport or m.show_render):
+            out.append(m)
+        if mod is None and arm_mod is not None and m == arm_mod:
             break
-    return bad
+    return out
+
+
+def geometry_changers_before(obj, mod=None, arm_mod=None):
+    """"NAME (TYPE)" of each of modifiers_before(): Skinlab's result would be wrong with any of them there."""
+    return ["%s (%s)" % (m.name, m.type) for m in modifiers_before(obj, mod, arm_mod)]
+
+
+def stack_problem(obj, mod=None, arm_mod=None):
+    """Why Skinlab cannot stand in for the Armature modifier in this stack, or None."""
+    for m in modifiers_before(obj, mod, arm_mod):
+        if m.type in MOVES_VERTICES:
+            return ("modifier '%s' (%s) comes before Skinlab and moves vertices, which Skinlab would overwrite: "
+                    "move it below Skinlab or apply it" % (m.name, m.type))
+        if m.type in EDITS_WEIGHTS:
+            return ("modifier '%s' (%s) comes before Skinlab and edits weights, which Skinlab reads from the "
+                    "vertex groups: apply it or move it below" % (m.name, m.type))
+        return ("modifier '%s' (%s) comes before Skinlab and may change the vertex count: move it below the "
+                "Armature modifier" % (m.name, m.type))
+    stood = arm_mod if arm_mod is not None else stood_in_modifier(obj)
+    if stood is not None:
+        what = None
+        if stood.vertex_group:
+            what = "masks its effect by the vertex group '%s'" % stood.vertex_group
+        elif stood.use_bone_envelopes:
+            what = "deforms by bone envelopes"
+        elif not stood.use_vertex_groups:
+            what = "does not use the vertex groups"
+        elif stood.use_multi_modifier:
+            what = "is a Multi Modifier"
+        if what:
+            return ("Armature modifier '%s' %s, which Skinlab does not do: change that, or keep Blender's "
+                    "Armature modifier" % (stood.name, what))
+    return None
 
 
 def stood_in_modifier(obj):

@@ -51,10 +51,9 @@ def refresh(obj, depsgraph, force=False, written=None):
         return False  # a linked duplicate that agrees was just written
     t0 = time.perf_counter()
     try:
-        bad = apply.geometry_changers_before(obj, mod)
-        if bad:
-            raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below "
-                               "Skinlab" % ", ".join(bad))
+        problem = apply.stack_problem(obj, mod)
+        if problem:
+            raise SkinlabError(problem)
         method = obj.skinlab.method
         arm = api.armature_of(obj)
         api.check_shared_mesh(obj, arm, method)
