@@ -20,7 +20,7 @@ def _mesh_object(obj):
 
 
 def _method(method):
-    if method not in native.METHODS:
+    if method not in ('LBS', 'DQS'):  # the add-on's methods (the binding has more)
         raise SkinlabError("unknown method %r: use 'LBS' or 'DQS'" % (method,))
     return method
 

@@ -12,7 +12,10 @@ import threading
 from array import array
 
 ABI_VERSION = 1  # SKL_ABI_VERSION this binding was written against
-METHODS = {"LBS": 0, "DQS": 1}
+# LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
+METHODS = {"LBS": 0, "DQS": 1, "BLEND": 2, "COR": 3}
+ERR_NO_CENTERS = 14
+BIND_OPTIONS_LAYOUT_2 = 2
 CONTEXT_FORCE_SCALAR = 1
 SIMD_NAMES = {0: "scalar", 1: "AVX2"}
 MAX_BONES = 65535
@@ -41,10 +44,14 @@ class LibraryError(SkinlabError):
 
 
 class _BindOptions(ctypes.Structure):
+    # layout 0 ends at bone_rest (what every ABI-1 library reads); layout 2 adds the blend fields.
     _fields_ = [
         ("max_influences", ctypes.c_uint32),
-        ("reserved0", ctypes.c_uint32),
+        ("layout", ctypes.c_uint32),
         ("bone_rest", ctypes.POINTER(ctypes.c_float)),
+        ("blend_weights", ctypes.POINTER(ctypes.c_float)),
+        ("blend_factor", ctypes.c_float),
+        ("reserved1", ctypes.c_uint32),
     ]
 
 
@@ -71,6 +78,18 @@ _SIGNATURES = {
     "skl_deform": (ctypes.c_int32, [
         ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
         ctypes.c_size_t]),
+    "skl_bind_compute_cor": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p, ctypes.c_float, ctypes.c_float]),
+    "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
+}
+
+# Added to the header later within ABI 1: bound when the library has them, else the calls that need them raise.
+_OPTIONAL = {
+    "skl_bind_compute_cor": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p,
+                                              ctypes.c_float, ctypes.c_float]),
+    "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
 }
 
 _lib = None
@@ -97,6 +116,11 @@ def load(path=None):
             fn.argtypes = argtypes
     except AttributeError as ex:
         raise LibraryError("Skinlab library %s is stale (missing %s): rebuild it" % (where, ex)) from None
+    for name, (restype, argtypes) in _OPTIONAL.items():
+        fn = getattr(lib, name, None)
+        if fn is not None:
+            fn.restype = restype
+            fn.argtypes = argtypes
     found = lib.skl_abi_version()
     if found != ABI_VERSION:
         raise LibraryError("Skinlab library %s has ABI version %d, this add-on needs %d: rebuild it"
@@ -131,6 +155,13 @@ def _ptr(buf, typecode, ctype_p):
     if count == 0:
         return None
     return ctypes.cast(address, ctype_p)
+
+
+def _optional(lib, name):
+    fn = getattr(lib, name, None)
+    if fn is None:
+        raise SkinlabError("the Skinlab library has no %s: rebuild it" % name)
+    return fn
 
 
 def _need(buf, count, name):
@@ -181,9 +212,11 @@ class Bind:
     """An immutable bind: rest positions and CSR influences, validated and normalised by the library.
 
     rest: array('f') of 3*n_vertices; offsets: array('I') of n_vertices+1; bones: array('I') and weights:
-    array('f') of offsets[n_vertices]; bone_rest: optional array('f') of 12*n_bones (bone space to mesh space)."""
+    array('f') of offsets[n_vertices]; bone_rest: optional array('f') of 12*n_bones (bone space to mesh space).
+    blend_weights (array('f') of n_vertices, each in [0, 1]) or blend_factor: method BLEND's mix, 0 = LBS, 1 = DQS."""
 
-    def __init__(self, rest, offsets, bones, weights, n_bones, bone_rest=None, max_influences=0):
+    def __init__(self, rest, offsets, bones, weights, n_bones, bone_rest=None, max_influences=0, blend_weights=None,
+                 blend_factor=0.0):
         self._lib = load()
         self._handle = ctypes.c_void_p()
         p_rest = _ptr(rest, "f", _c_float_p)
@@ -213,10 +246,16 @@ class Bind:
             p_bones = _ptr(dummy_u, "I", _c_uint32_p)
         if p_weights is None:
             p_weights = _ptr(dummy_f, "f", _c_float_p)
-        options = _BindOptions(max_influences, 0, None)
+        options = _BindOptions(max_influences, 0, None, None, 0.0, 0)
         if bone_rest is not None:
             _need(bone_rest, 12 * n_bones, "bone rest matrices")
             options.bone_rest = _ptr(bone_rest, "f", _c_float_p)
+        if blend_weights is not None or blend_factor:
+            options.layout = BIND_OPTIONS_LAYOUT_2  # only then: an older ABI-1 library reads layout 0 only
+            options.blend_factor = blend_factor
+            if blend_weights is not None:
+                _need(blend_weights, n_vertices, "blend weights")
+                options.blend_weights = _ptr(blend_weights, "f", _c_float_p)
         handle = ctypes.c_void_p()
         _check(self._lib.skl_bind_create(n_vertices, p_rest, None, p_offsets, p_bones, p_weights, n_bones,
                                          ctypes.byref(options), ctypes.byref(handle)), "skl_bind_create")
@@ -233,7 +272,7 @@ class Bind:
             raise SkinlabError("the bind was freed")
         if isinstance(method, str):
             if method not in METHODS:
-                raise SkinlabError("unknown method %r (expected 'LBS' or 'DQS')" % method)
+                raise SkinlabError("unknown method %r (expected one of %s)" % (method, ", ".join(METHODS)))
             method = METHODS[method]
         p_mat = _ptr(matrices, "f", _c_float_p)
         if len(matrices) != 12 * self.bone_count:
@@ -245,6 +284,32 @@ class Bind:
         with ctx.lock:
             _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
                                         self.vertex_count), "skl_deform")
+        return out
+
+    def compute_cor(self, ctx, triangles, sigma=0.0, subdivide=0.0):
+        """Compute and keep each vertex's centre of rotation (method COR) from the mesh's triangles:
+        array('I') of 3 vertex indices a triangle. sigma, subdivide: 0 for the library's defaults."""
+        fn = _optional(self._lib, "skl_bind_compute_cor")
+        if not self._handle:
+            raise SkinlabError("the bind was freed")
+        p_tri = _ptr(triangles, "I", _c_uint32_p)
+        if len(triangles) % 3:
+            raise SkinlabError("triangles hold %d indices, not a multiple of 3" % len(triangles))
+        if triangles and max(triangles) >= self.vertex_count:
+            raise SkinlabError("a triangle names vertex %d of %d" % (max(triangles), self.vertex_count))
+        with ctx.lock:
+            _check(fn(ctx._handle, self._handle, len(triangles) // 3, p_tri, sigma, subdivide),
+                   "skl_bind_compute_cor")
+
+    @property
+    def has_centers(self):
+        return bool(_optional(self._lib, "skl_bind_has_centers")(self._handle))
+
+    def centers(self):
+        """The centres of rotation, array('f') of 3*vertex_count (SkinlabError if none were computed)."""
+        fn = _optional(self._lib, "skl_bind_get_centers")
+        out = array("f", bytes(12 * self.vertex_count))
+        _check(fn(self._handle, _ptr(out, "f", _c_float_p), self.vertex_count), "skl_bind_get_centers")
         return out
 
     def close(self):

@@ -79,7 +79,58 @@ class BindingTest(unittest.TestCase):
             text = f.read()
         import re
         declared = set(re.findall(r"SKL_API\s+[^;(]*?\b(skl_\w+)\s*\(", text))
-        self.assertEqual(declared, set(native._SIGNATURES))
+        self.assertEqual(declared, set(native._SIGNATURES) | set(native._OPTIONAL))
+        for name, (restype, argtypes) in native._OPTIONAL.items():  # present in this build: declared too
+            fn = getattr(lib, name)
+            self.assertEqual(fn.restype, restype, name)
+            self.assertEqual(list(fn.argtypes), list(argtypes), name)
+
+    def test_methods_match_the_header(self):
+        with open(HEADER) as f:
+            text = f.read()
+        import re
+        found = {m: int(v) for m, v in re.findall(r"SKL_METHOD_(\w+)\s*=\s*(\d+)", text)}
+        self.assertEqual(found, native.METHODS)
+
+    def test_blend_method_mixes_lbs_and_dqs(self):
+        ctx = native.Context(1)
+        mats = array('f', identity() + rotation_z(math.pi / 2))
+        plain, _ = small_bind()
+        lbs, dqs = plain.deform(ctx, 'LBS', mats), plain.deform(ctx, 'DQS', mats)
+        rest = array('f', [1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 4.0, 0.0, 0.0, 5.0, 1.0, 0.0])
+        args = (rest, native.uint_array([0, 1, 2, 4, 4, 5]), native.uint_array([0, 1, 0, 1, 1]),
+                array('f', [1.0, 1.0, 0.5, 0.5, 0.25]), 2)
+        half = native.Bind(*args, blend_factor=0.5).deform(ctx, 'BLEND', mats)
+        self.assertClose(half, [0.5 * (a + b) for a, b in zip(lbs, dqs)])
+        per_vertex = native.Bind(*args, blend_weights=array('f', [0, 0, 1, 0, 0])).deform(ctx, 'BLEND', mats)
+        self.assertClose(per_vertex[6:9], dqs[6:9])  # vertex 2 all DQS
+        self.assertClose(per_vertex[0:6] + per_vertex[9:], lbs[0:6] + lbs[9:])
+        with self.assertRaises(native.SkinlabError):  # blend weights shorter than the vertex count
+            native.Bind(*args, blend_weights=array('f', [0.5]))
+        with self.assertRaises(native.SkinlabError) as cm:  # out of [0, 1]: the library says so
+            native.Bind(*args, blend_weights=array('f', [2.0] * 5))
+        self.assertIn(native.result_string(cm.exception.code), str(cm.exception))
+
+    def test_cor_needs_centres(self):
+        bind, _ = small_bind()
+        ctx = native.Context(1)
+        mats = array('f', identity() + rotation_z(math.pi / 2))
+        self.assertFalse(bind.has_centers)
+        with self.assertRaises(native.SkinlabError) as cm:
+            bind.deform(ctx, 'COR', mats)
+        self.assertEqual(cm.exception.code, native.ERR_NO_CENTERS)
+        with self.assertRaises(native.SkinlabError):
+            bind.compute_cor(ctx, native.uint_array([0, 1, 9]))  # names a vertex the bind lacks
+        with self.assertRaises(native.SkinlabError):
+            bind.compute_cor(ctx, native.uint_array([0, 1]))  # not whole triangles
+        bind.compute_cor(ctx, native.uint_array([0, 1, 2, 2, 3, 4]))
+        self.assertTrue(bind.has_centers)
+        self.assertEqual(len(bind.centers()), 15)
+        out = bind.deform(ctx, 'COR', mats)
+        # One-bone vertices move rigidly with their bone under every method.
+        self.assertClose(out[0:3], [1, 0, 0])
+        self.assertClose(out[3:6], [0, 2, 0])
+        self.assertClose(out[9:12], [4, 0, 0])
 
     def test_context(self):
         ctx = native.Context(2)
