@@ -22,12 +22,13 @@ OBJ := $(patsubst $(SRC)/%.c,$(BUILD)/obj/%.o,$(SOURCES))
 LIB := $(BUILD)/lib/libskinlab.so
 TEST_SRC := $(ROOT)/tests/c/test_skinlab.c
 FUZZ_SRC := $(ROOT)/tests/fuzz/fuzz_skinlab.c
+METHODS_SRC := $(ROOT)/tests/c/test_methods.c
 
 .PHONY: all lib test test-asan fuzz clean
 all: lib
 lib: $(LIB)
-test: $(BUILD)/tests/test_skinlab
-test-asan: $(BUILD)/tests/test_skinlab_asan
+test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods
+test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan
 fuzz: $(BUILD)/tests/fuzz_skinlab
 
 $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
@@ -46,6 +47,16 @@ $(BUILD)/tests/test_skinlab: $(TEST_SRC) $(LIB) $(INC)/skinlab.h
 $(BUILD)/tests/test_skinlab_asan: $(TEST_SRC) $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(TEST_SRC) $(SOURCES) -o $@ $(LIBS)
+
+# BLEND and COR (tests/c/test_methods.c), built like the two above.
+$(BUILD)/tests/test_methods: $(METHODS_SRC) $(LIB) $(INC)/skinlab.h
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(METHODS_SRC) -o $@ \
+	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
+
+$(BUILD)/tests/test_methods_asan: $(METHODS_SRC) $(SOURCES) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(BASE) -O1 -g $(SAN) $(METHODS_SRC) $(SOURCES) -o $@ $(LIBS)
 
 $(BUILD)/tests/fuzz_skinlab: $(FUZZ_SRC) $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)

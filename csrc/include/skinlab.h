@@ -180,7 +180,7 @@ SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t metho
  *        area is fine and adds nothing), the bind's rest positions and weights. sigma: the similarity kernel's width,
  *        0 = SKL_COR_SIGMA, else finite in [1e-3, 10]; subdivide: the largest weight difference (max over bones)
  *        along a triangle edge, longer edges are cut so each piece stays below it, 0 = SKL_COR_SUBDIVIDE, else
- *        finite in [0.01, 1].
+ *        finite in [0.05, 1].
  * Writes: the bind's centres (replacing earlier ones). A vertex with one bone, or no triangle that shares two of
  *        its bones, keeps its rest position as centre. Runs on ctx's threads; results bitwise identical whatever
  *        the thread count. n_triangles may be 0 (every centre is then the rest position).

@@ -164,6 +164,7 @@ static void bind_free(skl_bind *b)
     free(b->chunk_base);
     free(b->rest);
     free(b->rest_inv);
+    skl_bind_free_methods(b);
     free(b);
 }
 
@@ -186,7 +187,9 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     int truncate = 0;
     const float *bone_rest = NULL;
     if (options) {
-        if (options->reserved0 != 0 || options->max_influences > SKL_MAX_INFLUENCES) return SKL_ERR_OPTIONS;
+        if ((options->layout != 0 && options->layout != SKL_BIND_OPTIONS_LAYOUT_2) ||
+            options->max_influences > SKL_MAX_INFLUENCES)
+            return SKL_ERR_OPTIONS;
         if (options->max_influences) {
             max_keep = options->max_influences;
             truncate = 1;
@@ -221,6 +224,8 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
         rc = check_values(bone_rest, 12 * n_bones);
         if (rc != SKL_OK) return rc;
     }
+    rc = skl_blend_check(options, n_vertices);
+    if (rc != SKL_OK) return rc;
 
     skl_bind *b = calloc(1, sizeof *b);
     if (!b) return SKL_ERR_OUT_OF_MEMORY;
@@ -376,6 +381,7 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     free(count);
     free(kept);
     rc = build_pairs(b);
+    if (rc == SKL_OK) rc = skl_blend_store(b, options);
     if (rc != SKL_OK) {
         bind_free(b);
         return rc;

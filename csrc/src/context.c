@@ -104,9 +104,10 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
                              size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
 {
     if (!bind || !m || !out_pos) return SKL_ERR_NULL_ARGUMENT;
-    if (method != SKL_METHOD_LBS && method != SKL_METHOD_DQS) return SKL_ERR_METHOD;
+    if (method < SKL_METHOD_LBS || method > SKL_METHOD_COR) return SKL_ERR_METHOD;
     if (n_bones != bind->n_bones || n_vertices != bind->n_vertices) return SKL_ERR_INVALID_SIZE;
     if (out_nrm && !bind->rest_nrm) return SKL_ERR_NO_NORMALS;
+    if (method == SKL_METHOD_COR && !bind->cor_centers) return SKL_ERR_NO_CENTERS;
     const size_t vbytes = 3 * n_vertices * sizeof(float), mbytes = 12 * n_bones * sizeof(float);
     if (overlaps(out_pos, vbytes, m, mbytes) || (out_nrm && (overlaps(out_nrm, vbytes, m, mbytes) ||
                                                              overlaps(out_nrm, vbytes, out_pos, vbytes))))
@@ -117,7 +118,19 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     const int avx2 = ctx->simd == SKL_SIMD_AVX2;
     const int nrm = out_nrm != NULL;
     skl_kernel_fn fn;
-    if (method == SKL_METHOD_LBS) {
+    if (method == SKL_METHOD_COR) {
+        /* the bones' matrices for LBS(c), their rotations (DQS's real parts) for R(q) */
+        int scaled = 0;
+        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
+        if (rc != SKL_OK) return rc;
+        skl_pose_lbs(ctx->mats, m, n_bones);
+        if (avx2 && bind->pairs) {
+            skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
+            fn = nrm ? skl_cor_n_avx2 : skl_cor_avx2;
+        } else {
+            fn = nrm ? skl_cor_n_scalar : skl_cor_scalar;
+        }
+    } else if (method == SKL_METHOD_LBS) {
         skl_pose_lbs(ctx->mats, m, n_bones);
         fn = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
     } else {
@@ -134,8 +147,15 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
             else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
         }
     }
-    skl_kernel_args args = {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm};
-    skl_pool_run(&ctx->pool, fn, &args, bind->n_chunks);
+    skl_blend_args args = {{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm}, NULL, NULL};
+    if (method == SKL_METHOD_BLEND) {
+        /* fn is DQS's kernel (tables filled above); LBS's tables are per bone, cheap */
+        skl_pose_lbs(ctx->mats, m, n_bones);
+        args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
+        args.dqs = fn;
+        fn = skl_blend_chunks;
+    }
+    skl_pool_run(&ctx->pool, fn, &args.base, bind->n_chunks);
     return SKL_OK;
 }
 

@@ -49,6 +49,14 @@ struct skl_bind {
     size_t *chunk_base;  /* n_chunks: first slot of the chunk */
     double *rest;        /* n_bones x 12: bone rest matrices (3x4 row-major), or NULL = identity */
     double *rest_inv;    /* n_bones x 12: their inverses, or NULL */
+    /* SKL_METHOD_BLEND (blend.c): per-vertex factors (round8(n_vertices), 0 past the end) or NULL = blend_factor
+     * for all; per chunk 0 (every factor 0), 1 (every factor 1) or 2 (mixed), so pure chunks run one kernel. */
+    float *blend;
+    float blend_factor;
+    uint8_t *blend_chunk;
+    /* SKL_METHOD_COR (cor.c): centres of rotation, laid out as rest_pos (padded), or NULL before
+     * skl_bind_compute_cor. */
+    float *cor_centers;
 };
 
 /* What one kernel call needs; the per-bone tables live in the context, computed for this pose. */
@@ -126,6 +134,26 @@ void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* blend.c: SKL_METHOD_BLEND's bind options (validated before anything is allocated) and their layout. */
+int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices);
+int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o);
+void skl_bind_free_methods(struct skl_bind *b);
+
+/* kernels_blend.c: BLEND and COR on whole chunks. The BLEND kernel receives a skl_blend_args (base first). */
+typedef struct skl_blend_args {
+    skl_kernel_args base;
+    skl_kernel_fn lbs, dqs; /* the kernels whose results are mixed (already chosen for SIMD, normals, scale) */
+} skl_blend_args;
+void skl_blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_cor_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_cor_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
+/* COR per pair: the slot bone's rotation signed against the strongest (4), 0 (4), its LBS columns (16). */
+#define SKL_COR_PAIR_FLOATS 24u
+void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind);
+/* kernels_blend_avx2.c (bind->pairs required) */
+void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 
 /* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
  * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */

@@ -27,6 +27,12 @@ run_plain() {
   SKINLAB_SIMD=scalar build/tests/test_skinlab > "$OUT/plain-scalar.log" 2>&1 || { cat "$OUT/plain-scalar.log"; return 1; }
   check_summary "$OUT/plain-scalar.log"
   tail -n 1 "$OUT/plain-scalar.log"
+  echo "== C tests of BLEND and COR (plain, then SKINLAB_SIMD=scalar)"
+  build/tests/test_methods 2>&1 | tee "$OUT/methods.log"
+  check_summary "$OUT/methods.log"
+  SKINLAB_SIMD=scalar build/tests/test_methods > "$OUT/methods-scalar.log" 2>&1 || { cat "$OUT/methods-scalar.log"; return 1; }
+  check_summary "$OUT/methods-scalar.log"
+  tail -n 1 "$OUT/methods-scalar.log"
 }
 
 run_asan() {
@@ -36,6 +42,10 @@ run_asan() {
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     build/tests/test_skinlab_asan 2>&1 | tee "$OUT/asan.log"
   check_summary "$OUT/asan.log"
+  ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/test_methods_asan 2>&1 | tee "$OUT/methods-asan.log"
+  check_summary "$OUT/methods-asan.log"
 }
 
 run_valgrind() {
@@ -44,6 +54,9 @@ run_valgrind() {
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
     build/tests/test_skinlab 2>&1 | tee "$OUT/valgrind.log"
   check_summary "$OUT/valgrind.log"
+  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+    build/tests/test_methods 2>&1 | tee "$OUT/methods-valgrind.log"
+  check_summary "$OUT/methods-valgrind.log"
 }
 
 run_fuzz() {

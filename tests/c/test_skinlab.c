@@ -1061,7 +1061,7 @@ static void test_result_codes(void)
     CHECK_RC(skl_deform(ctx, NULL, 0, mats, 2, op, on, 2), SKL_ERR_NULL_ARGUMENT);
     CHECK_RC(skl_deform(ctx, b, 0, NULL, 2, op, on, 2), SKL_ERR_NULL_ARGUMENT);
     CHECK_RC(skl_deform(ctx, b, 0, mats, 2, NULL, on, 2), SKL_ERR_NULL_ARGUMENT);
-    CHECK_RC(skl_deform(ctx, b, 2, mats, 2, op, on, 2), SKL_ERR_METHOD);
+    CHECK_RC(skl_deform(ctx, b, 4, mats, 2, op, on, 2), SKL_ERR_METHOD);
     CHECK_RC(skl_deform(ctx, b, -1, mats, 2, op, on, 2), SKL_ERR_METHOD);
     CHECK_RC(skl_deform(ctx, b, 0, mats, 1, op, on, 2), SKL_ERR_INVALID_SIZE);
     CHECK_RC(skl_deform(ctx, b, 0, mats, 2, op, on, 3), SKL_ERR_INVALID_SIZE);

@@ -1,0 +1,138 @@
+/* kernels_blend_avx2.c - SKL_METHOD_COR on AVX2/FMA, 8 vertices a group, one vertex a lane. Per slot and lane one
+ * pair-table row (skl_pose_cor_pairs: signed rotation, 0, the bone's LBS columns) is blended with 3 FMAs, then the
+ * rows are transposed to lanes. The small load/store/transpose helpers are the same as kernels_avx2.c's (static
+ * there, repeated here so each kernel file stands alone). */
+#include "internal.h"
+
+#include <immintrin.h>
+
+#define AVX2        __attribute__((target("avx2,fma")))
+#define AVX2_INLINE static inline __attribute__((always_inline, target("avx2,fma")))
+
+/* xyz of r to o; the full 16-byte store when the 4th float may be clobbered. */
+AVX2_INLINE void store3(float *o, __m128 r, int full) {
+    if (full) {
+        _mm_storeu_ps(o, r);
+    } else {
+        _mm_storel_pi((__m64 *)(void *)o, r);
+        _mm_store_ss(o + 2, _mm_movehl_ps(r, r));
+    }
+}
+
+/* 8x8 transpose: on return r[e] lane l = input r[l] lane e. */
+AVX2_INLINE void transpose8(__m256 r[8]) {
+    __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    __m256 u0 = _mm256_shuffle_ps(t0, t2, 0x44), u1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+    __m256 u2 = _mm256_shuffle_ps(t1, t3, 0x44), u3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+    __m256 u4 = _mm256_shuffle_ps(t4, t6, 0x44), u5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+    __m256 u6 = _mm256_shuffle_ps(t5, t7, 0x44), u7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+    r[0] = _mm256_permute2f128_ps(u0, u4, 0x20);
+    r[1] = _mm256_permute2f128_ps(u1, u5, 0x20);
+    r[2] = _mm256_permute2f128_ps(u2, u6, 0x20);
+    r[3] = _mm256_permute2f128_ps(u3, u7, 0x20);
+    r[4] = _mm256_permute2f128_ps(u0, u4, 0x31);
+    r[5] = _mm256_permute2f128_ps(u1, u5, 0x31);
+    r[6] = _mm256_permute2f128_ps(u2, u6, 0x31);
+    r[7] = _mm256_permute2f128_ps(u3, u7, 0x31);
+}
+
+/* xyz of 8 consecutive vertices into x, y, z (lane l = vertex l). Reads 4 floats past vertex 7 (the bind pads). */
+AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z) {
+    __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
+    __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 3)), _mm_loadu_ps(p + 15), 1);
+    __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 6)), _mm_loadu_ps(p + 18), 1);
+    __m256 r3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 9)), _mm_loadu_ps(p + 21), 1);
+    __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+    __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+    *x = _mm256_shuffle_ps(t0, t2, 0x44);
+    *y = _mm256_shuffle_ps(t0, t2, 0xEE);
+    *z = _mm256_shuffle_ps(t1, t3, 0x44);
+}
+
+/* The first n (1..8) vertices of x, y, z to o, in vertex order so each 16-byte store's overhang is rewritten by
+ * the next; more: whether the chunk goes on after this group (then vertex 7 may overhang too). */
+AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more) {
+    __m256 t0 = _mm256_unpacklo_ps(x, y), t1 = _mm256_unpackhi_ps(x, y);
+    __m256 t2 = _mm256_unpacklo_ps(z, z), t3 = _mm256_unpackhi_ps(z, z);
+    __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+    __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+    __m128 v[8] = {_mm256_castps256_ps128(r0),   _mm256_castps256_ps128(r1),   _mm256_castps256_ps128(r2),
+                   _mm256_castps256_ps128(r3),   _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
+                   _mm256_extractf128_ps(r2, 1), _mm256_extractf128_ps(r3, 1)};
+    if (n == 8) {
+        for (int l = 0; l < 7; l++) _mm_storeu_ps(o + 3 * l, v[l]);
+        store3(o + 21, v[7], more);
+    } else {
+        for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
+    }
+}
+
+/* x + inv2 v x (v x x + w x), lane-wise: the rotation by the unnormalised quaternion (W, X, Y, Z). */
+AVX2_INLINE void rotate8(__m256 W, __m256 X, __m256 Y, __m256 Z, __m256 inv2, __m256 *x, __m256 *y, __m256 *z) {
+    const __m256 tx = _mm256_fmadd_ps(W, *x, _mm256_fmsub_ps(Y, *z, _mm256_mul_ps(Z, *y)));
+    const __m256 ty = _mm256_fmadd_ps(W, *y, _mm256_fmsub_ps(Z, *x, _mm256_mul_ps(X, *z)));
+    const __m256 tz = _mm256_fmadd_ps(W, *z, _mm256_fmsub_ps(X, *y, _mm256_mul_ps(Y, *x)));
+    *x = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty)), *x);
+    *y = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz)), *y);
+    *z = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx)), *z);
+}
+
+AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
+    const skl_bind *b = a->bind;
+    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
+    const float *tab = a->pair_dqs;
+    for (size_t c = c0; c < c1; c++) {
+        const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        const float *wc = b->weights + b->chunk_base[c];
+        const uint16_t *pc = b->pairs + b->chunk_base[c];
+        for (size_t g = 0; g < nv; g += 8) {
+            const size_t ng = nv - g < 8 ? nv - g : 8;
+            const float *w = wc + g * k;
+            const uint16_t *pg = pc + g * k;
+            __m256 R0[8], R1[8], R2[8];
+            for (size_t l = 0; l < 8; l++) {
+                __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0;
+                for (size_t j = 0; j < k; j++) {
+                    const float *T = tab + SKL_COR_PAIR_FLOATS * pg[8 * j + l];
+                    const __m256 wj = _mm256_broadcast_ss(w + 8 * j + l);
+                    s0 = _mm256_fmadd_ps(wj, _mm256_load_ps(T), s0);
+                    s1 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 8), s1);
+                    s2 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 16), s2);
+                }
+                R0[l] = s0, R1[l] = s1, R2[l] = s2;
+            }
+            transpose8(R0); /* q (w x y z) | 0 */
+            transpose8(R1); /* column 0 | column 1 */
+            transpose8(R2); /* column 2 | column 3 (translation) */
+            const __m256 W = R0[0], X = R0[1], Y = R0[2], Z = R0[3];
+            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
+            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+            const size_t v = v0 + g;
+            __m256 px, py, pz, cx, cy, cz;
+            load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
+            load_soa3(b->cor_centers + 3 * v, &cx, &cy, &cz);
+            __m256 x = _mm256_sub_ps(px, cx), y = _mm256_sub_ps(py, cy), z = _mm256_sub_ps(pz, cz);
+            rotate8(W, X, Y, Z, inv2, &x, &y, &z);
+            /* + A c */
+            const __m256 ox = _mm256_fmadd_ps(R1[0], cx, _mm256_fmadd_ps(R1[4], cy, _mm256_fmadd_ps(R2[0], cz, R2[4])));
+            const __m256 oy = _mm256_fmadd_ps(R1[1], cx, _mm256_fmadd_ps(R1[5], cy, _mm256_fmadd_ps(R2[1], cz, R2[5])));
+            const __m256 oz = _mm256_fmadd_ps(R1[2], cx, _mm256_fmadd_ps(R1[6], cy, _mm256_fmadd_ps(R2[2], cz, R2[6])));
+            store_soa3(a->out_pos + 3 * v, _mm256_add_ps(x, ox), _mm256_add_ps(y, oy), _mm256_add_ps(z, oz), ng,
+                       g + 8 < nv);
+            if (with_normals) {
+                __m256 nx, ny, nz;
+                load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
+                rotate8(W, X, Y, Z, inv2, &nx, &ny, &nz);
+                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng, g + 8 < nv);
+            }
+        }
+    }
+}
+
+AVX2 void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { cor_chunks(a, c0, c1, 0); }
+AVX2 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { cor_chunks(a, c0, c1, 1); }
