@@ -78,10 +78,6 @@ _SIGNATURES = {
     "skl_deform": (ctypes.c_int32, [
         ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
         ctypes.c_size_t]),
-    "skl_bind_compute_cor": (ctypes.c_int32, [
-        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p, ctypes.c_float, ctypes.c_float]),
-    "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
-    "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
 }
 
 # Added to the header later within ABI 1: bound when the library has them, else the calls that need them raise.
