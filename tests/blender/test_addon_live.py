@@ -127,6 +127,33 @@ class LiveTest(unittest.TestCase):
         bpy.context.scene.frame_set(20)
         self.assertMatches('LBS', "frame 20 after redo")
 
+    def test_opens_in_a_blender_that_never_had_it(self):
+        # A fresh Blender with factory settings (no Skinlab anywhere) opens the file: no traceback, the last pose.
+        import json
+        import subprocess
+        obj, _ = objects()
+        skinlab.add(obj, method='DQS')
+        bpy.context.scene.frame_set(10)
+        last = self.assertMatches('DQS', "before saving")
+        path = os.path.join(common.SCRATCH, "addon_live_fresh_%d.blend" % os.getpid())
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        self.addCleanup(os.remove, path)
+        probe = ("import bpy, json, addon_utils\n"
+                 "print('SKINLAB_LOADED', any(m.__name__.endswith('skinlab') for m in addon_utils.modules()"
+                 " if addon_utils.check(m.__name__)[1]))\n"
+                 "bpy.context.scene.frame_set(20)\n"
+                 "ob = bpy.data.objects['Rig'].evaluated_get(bpy.context.evaluated_depsgraph_get())\n"
+                 "print('POSITIONS', json.dumps([c for v in ob.data.vertices for c in v.co]))\n")
+        p = subprocess.run([bpy.app.binary_path, "-b", "--factory-startup", path, "--python-expr", probe],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True, timeout=120)
+        self.assertEqual(p.returncode, 0, p.stdout)
+        self.assertNotIn("Traceback", p.stdout)
+        self.assertIn("SKINLAB_LOADED False", p.stdout)
+        line = [l for l in p.stdout.splitlines() if l.startswith("POSITIONS ")][0]
+        got = json.loads(line[len("POSITIONS "):])
+        self.assertLess(rig.max_error(got, last) / self.diag, 1e-6)  # frame 10's pose, written before saving
+        self.assertGreater(rig.max_error(got, self.rest) / self.diag, 0.05)
+
     def test_opens_without_the_addon(self):
         obj, _ = objects()
         skinlab.add(obj, method='DQS')
