@@ -105,6 +105,14 @@ def load(path=None):
         lib = ctypes.CDLL(where)
     except OSError as ex:
         raise LibraryError("Skinlab library %s cannot be loaded: %s" % (where, ex)) from None
+    version = getattr(lib, "skl_abi_version", None)
+    if version is None:
+        raise LibraryError("Skinlab library %s is stale (no skl_abi_version): rebuild it" % where)
+    version.restype, version.argtypes = ctypes.c_uint32, []
+    found = version()
+    if found != ABI_VERSION:
+        raise LibraryError("Skinlab library %s has ABI version %d, this add-on needs %d: rebuild it"
+                           % (where, found, ABI_VERSION))
     try:
         for name, (restype, argtypes) in _SIGNATURES.items():
             fn = getattr(lib, name)
@@ -117,10 +125,6 @@ def load(path=None):
         if fn is not None:
             fn.restype = restype
             fn.argtypes = argtypes
-    found = lib.skl_abi_version()
-    if found != ABI_VERSION:
-        raise LibraryError("Skinlab library %s has ABI version %d, this add-on needs %d: rebuild it"
-                           % (where, found, ABI_VERSION))
     if path is None:
         _lib = lib
     return lib

@@ -51,6 +51,23 @@ class ErrorTest(unittest.TestCase):
         err = rig.max_error(rig.evaluated(self.obj), ref) / self.diag
         self.assertLessEqual(err, rig.TOL[method], "%s: %.3g off Blender's" % (what, err))
 
+    def test_missing_library_is_reported(self):
+        # The real condition, not a stand-in: the binding pointed at a library file that is not there.
+        native = skinlab.native
+        saved = native.LIBRARY_PATH, native._lib, native._context
+        missing = os.path.join(common.SCRATCH, "nowhere", "libskinlab.so")
+        native.LIBRARY_PATH, native._lib, native._context = missing, None, None
+        try:
+            with self.assertRaisesRegex(SkinlabError, "not found: %s" % missing):
+                skinlab.add(self.obj)
+            self.assertUntouched()
+            bpy.context.view_layer.objects.active = self.obj
+            with self.assertRaisesRegex(RuntimeError, missing):  # the operator's ERROR report names the file
+                bpy.ops.skinlab.add()
+            self.assertUntouched()
+        finally:
+            native.LIBRARY_PATH, native._lib, native._context = saved
+
     def test_no_vertex_groups(self):
         self.obj.vertex_groups.clear()
         with self.assertRaisesRegex(SkinlabError, "no vertex groups"):
