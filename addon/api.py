@@ -20,8 +20,8 @@ def _mesh_object(obj):
 
 
 def _method(method):
-    if method not in ('LBS', 'DQS'):  # the add-on's methods (the binding has more)
-        raise SkinlabError("unknown method %r: use 'LBS' or 'DQS'" % (method,))
+    if method not in native.METHODS:  # LBS, DQS, BLEND (obj.skinlab.blend_group / blend_factor), COR
+        raise SkinlabError("unknown method %r: use %s" % (method, ", ".join("'%s'" % m for m in native.METHODS)))
     return method
 
 
@@ -161,4 +161,5 @@ def status(obj):
                 is not None}
     return {"status": e.status, "error": e.error, "vertices": e.n_vertices, "bones": e.n_bones,
             "influences": e.n_influences, "last_deform_ms": e.last_ms, "deform_count": e.deform_count,
-            "bind_count": e.bind_count, "active": apply.find_modifier(obj) is not None}
+            "bind_count": e.bind_count, "active": apply.find_modifier(obj) is not None,
+            "cor_count": e.cor_count, "cor_ms": e.cor_ms}

@@ -16,7 +16,7 @@ from array import array
 
 from mathutils import Matrix
 
-from . import bbone, gather, native
+from . import bbone, gather, methods, native
 from .native import SkinlabError
 
 
@@ -32,6 +32,20 @@ class Entry:
         self.bind_rest = None  # the rest positions the bind was made with (mesh or armature space)
         self.rest_inv = None  # inv(bone.matrix_local) a bone, armature space
         self.bbone = None  # bbone.Expansion when an influence is on a B-Bone: the bind's bones are its slots
+        # BLEND's factors (methods.py): the key they were read for, and the per-vertex factors (None: one factor).
+        self.blend_key = None
+        self.blend_weights = None
+        # Whether binds carry the blend options: only once BLEND is used (the object's method, or a deform() call),
+        # so that LBS / DQS binds keep ABI 1's option layout.
+        self.want_blend = False
+        self.blend_in_bind = False
+        # COR (methods.py): the mesh to read triangles from, the triangles the centres were made from, a flag to
+        # read them again (after Edit Mode / undo), how many times and how long (ms) the centres were computed.
+        self.mesh = self.obj = None
+        self.cor_tris = None
+        self.cor_check = False
+        self.cor_count = 0
+        self.cor_ms = 0.0
         self.rest_dirty = True  # the armature's rest may have changed (edited, undo, reload)
         self.placement = None  # armature space to mesh space, as a tuple, when bone_rest was made
         # Set when that placement is no similarity (non-uniform scale or shear between mesh and armature): the bind
@@ -171,7 +185,16 @@ def ensure(obj, arm, mesh_eval_obj=None, arm_eval=None):
         rebuild = True
     elif e.needs_check:
         rebuild = _read(e, obj, arm)
+        e.cor_check = True
+    e.want_blend = e.want_blend or obj.skinlab.method == 'BLEND'
+    bkey = methods.blend_key(obj) if e.want_blend else None
+    if bkey != e.blend_key or bkey is not None and bkey[0] and (e.needs_check or rebuild):
+        weights = methods.blend_weights(obj, bkey) if bkey is not None else None
+        if bkey != e.blend_key or weights != e.blend_weights:
+            rebuild = True
+        e.blend_key, e.blend_weights = bkey, weights
     e.needs_check = False
+    e.mesh, e.obj = obj.data, obj  # valid for the deform() that follows this call (COR's triangles, BLEND)
     src_mesh, src_arm = mesh_eval_obj or obj, arm_eval or arm
     if rebuild or e.rest_dirty or e.rest_inv is None or arm.mode == 'EDIT':
         e.rest_inv = gather.rest_inverses(src_arm, e.bone_names)
@@ -231,6 +254,15 @@ def n_slots(e):
     return len(e.bone_names) if e.bbone is None else e.bbone.n_slots
 
 
+def _blend_options(e):
+    """The bind's BLEND options: per-vertex factors, one factor, or none (ABI-1 layout) when the factor is 0."""
+    e.blend_in_bind = e.blend_key is not None
+    if e.blend_weights is not None:
+        return {"blend_weights": e.blend_weights}
+    factor = e.blend_key[1] if e.blend_key else 0.0
+    return {"blend_factor": factor} if factor else {}
+
+
 def _make_bind(e, keep_rest=False):
     if not keep_rest or e.bind_rest is None:
         e.bind_rest = e.rest if e.to_mesh is None else transform_points(e.rest, e.to_mesh.inverted_safe())
@@ -238,9 +270,11 @@ def _make_bind(e, keep_rest=False):
     e.last_matrices = None
     x = e.bbone
     if x is None:
-        e.bind = native.Bind(e.bind_rest, e.offsets, e.bones, e.weights, len(e.bone_names), e.want_bone_rest)
+        e.bind = native.Bind(e.bind_rest, e.offsets, e.bones, e.weights, len(e.bone_names), e.want_bone_rest,
+                             **_blend_options(e))
     else:
-        e.bind = native.Bind(e.bind_rest, x.offsets, x.bones, x.weights, x.n_slots, e.want_bone_rest)
+        e.bind = native.Bind(e.bind_rest, x.offsets, x.bones, x.weights, x.n_slots, e.want_bone_rest,
+                             **_blend_options(e))
     e.bone_rest = e.want_bone_rest
     e.bind_count += 1
     e.n_vertices = e.bind.vertex_count
@@ -268,8 +302,16 @@ def any_scaled(matrices, tol=1e-6):
 
 def deform(e, method, matrices, out=None):
     """Skin with e's bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is in."""
-    if method == 'DQS' and e.bone_rest != e.want_bone_rest and any_scaled(matrices):
+    if method == 'BLEND' and not e.blend_in_bind and e.mesh is not None:
+        # First BLEND on a bind made without the blend options (deform(method='BLEND') on another method's object).
+        e.want_blend = True
+        e.blend_key = methods.blend_key(e.obj)
+        e.blend_weights = methods.blend_weights(e.obj, e.blend_key)
         _make_bind(e, keep_rest=True)
+    if method != 'LBS' and e.bone_rest != e.want_bone_rest and any_scaled(matrices):
+        _make_bind(e, keep_rest=True)  # DQS, BLEND and COR split a scaled bone in its rest frame
+    if method == 'COR':
+        methods.ensure_centers(e, native.context())
     if e.to_mesh is None:
         return e.bind.deform(native.context(), method, matrices, out)
     e.tmp = e.bind.deform(native.context(), method, matrices, e.tmp if e.tmp is not None and len(e.tmp) == 3 *

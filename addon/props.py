@@ -11,7 +11,16 @@ from . import bindcache, native
 METHOD_ITEMS = (
     ("LBS", "Linear Blend", "Linear Blend Skinning: blend the bone matrices"),
     ("DQS", "Dual Quaternion", "Dual Quaternion Skinning: blend rigid motions; keeps volume at bent joints"),
+    ("BLEND", "Blend LBS/DQS", "A per-vertex mix of Linear Blend (0) and Dual Quaternion (1), painted in a vertex "
+     "group or one factor for all"),
+    ("COR", "Optimized Centers of Rotation", "Le and Hodgins 2016: each vertex rotates about a precomputed centre; "
+     "no candy-wrapper and no bulge at joints"),
 )
+
+
+def _retag(self, context):
+    # The blend settings change the bind: tag the object so that the depsgraph handler re-deforms it.
+    self.id_data.update_tag()
 
 
 def _poll_armature(self, obj):
@@ -30,6 +39,14 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
                                    description="How the bones' motions are blended at a vertex")
     armature: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object, poll=_poll_armature,
                                         description="The armature whose pose deforms this mesh")
+    blend_group: bpy.props.StringProperty(
+        name="Blend Group", update=_retag,
+        description="Blend method: vertex group of the per-vertex mix, 0 = Linear Blend, 1 = Dual Quaternion (a "
+        "vertex outside the group reads 0); empty or missing: Blend Factor for all")
+    blend_factor: bpy.props.FloatProperty(
+        name="Blend Factor", min=0.0, max=1.0, default=0.5, subtype='FACTOR', update=_retag,
+        description="Blend method without a Blend Group: the mix for every vertex, 0 = Linear Blend, "
+        "1 = Dual Quaternion")
     # The Armature modifier Skinlab stands in for, and its visibility before Skinlab turned it off.
     armature_modifier: bpy.props.StringProperty(name="Armature Modifier", options={'HIDDEN'})
     saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'})

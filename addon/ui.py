@@ -25,6 +25,11 @@ class OBJECT_PT_skinlab(bpy.types.Panel):
 
         col = layout.column()
         col.prop(s, "method")
+        if s.method == 'BLEND':
+            col.prop_search(s, "blend_group", obj, "vertex_groups")
+            sub = col.row()
+            sub.active = not (s.blend_group and s.blend_group in obj.vertex_groups)
+            sub.prop(s, "blend_factor")
         col.prop(s, "armature")
 
         row = layout.row(align=True)
