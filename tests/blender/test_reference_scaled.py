@@ -6,7 +6,7 @@ non-uniform scale on every bone (children inherit it, so their matrices shear).
 Checked everywhere: LBS with scale (1e-5 of the diagonal), and DQS on the same poses without scale (1e-4).
 DQS with scale is compared in test_reference_scaled_dqs.py, on 4.3+ only: Blender 3.4 blends the scale matrices
 before the dual quaternion by design and later versions fold scale in at the vertex; measured here, 3.4 differs from
-5.2 by 0.04 on the tube while 4.3 agrees with 5.2 to 1e-7. Skinlab follows 5.2.
+5.2 by up to 0.05 on the 4-unit tube, while 4.3 agrees with 5.2 to about 1e-7. Skinlab follows 5.2.
 """
 import os
 import sys
