@@ -11,14 +11,17 @@ filled by a few thousand VertexGroup.add batches, one a (group, weight) pair, in
 Every bone is posed at random (fixed seed) so LBS and DQS differ; each timed update then changes the root bone's
 rotation, cycling through 4 poses, which moves every vertex.
 
-Timed, for each configuration (Armature modifier with Preserve Volume off / on; Skinlab LBS / DQS), in the same
-process and scene:
+Timed, for each configuration (Armature modifier with Preserve Volume off / on; Skinlab LBS / DQS / BLEND / COR), in
+the same process and scene:
 - "pose edit": set pose_bone.rotation_quaternion, then view_layer.update() and obj.evaluated_get(depsgraph).data
   down to reading one evaluated vertex (what a viewport redraw after a pose change waits for);
 - "frame change": scene.frame_set() on keyframed poses (playback; Skinlab runs in frame_change_post).
 Checked, outside the timed region: Skinlab's deform_count grew (its handler ran) on every update, the probe vertex
 moved, and the evaluated positions equal the Armature modifier's for the same pose (LBS vs Preserve Volume off, DQS
-vs on). Blocks run in two rounds (forward, then reverse order); medians pool both rounds.
+vs on, BLEND vs the per-vertex mix of the two by the "blend" vertex group, a ramp along each bone); COR has no
+Blender counterpart: its second round must repeat its first. The COR precompute (skl_bind_compute_cor on the
+mesh's triangles, once a bind) is timed on its own. Blocks run in two rounds (forward, then reverse order); medians
+pool both rounds.
 """
 import argparse
 import json
@@ -190,6 +193,15 @@ def build_scene(n_target):
                 batches.setdefault((bone, q), []).extend(x + off for x in idx)
     for (bone, q), idx in batches.items():
         groups[bone].add(idx, q / WEIGHT_STEPS, 'REPLACE')
+    # BLEND's factors: a ramp from LBS (0) at each bone's root to DQS (1) at its tip, in WEIGHT_STEPS + 1 batches.
+    blend = obj.vertex_groups.new(name="blend")
+    ramp = {}
+    for r in range(side):
+        q = int(round(WEIGHT_STEPS * r / max(1, side - 1)))
+        ramp.setdefault(q, []).extend(b * per_bone + r * side + k for b in range(N_BONES) for k in range(side))
+    for q, idx in ramp.items():
+        blend.add(idx, q / WEIGHT_STEPS, 'REPLACE')
+    obj.skinlab.blend_group = "blend"
     t_groups = time.perf_counter() - t_w
 
     mod = obj.modifiers.new("Armature", 'ARMATURE')
@@ -348,8 +360,14 @@ def bench_size(n_target, skinlab, skinlab_error, args):
     arm_mod = obj.modifiers["Armature"]
     refs = {}
     blocks = {}
-    bind_ms, deform_call_ms, status_after_add = [], [], None
-    configs = ["armature_lbs", "armature_pv", "skinlab_lbs", "skinlab_dqs"]
+    bind_ms, deform_call_ms, status_after_add, cor_ms = [], [], None, []
+    configs = ["armature_lbs", "armature_pv", "skinlab_lbs", "skinlab_dqs", "skinlab_blend", "skinlab_cor"]
+    blend_w = array('f', bytes(4 * len(obj.data.vertices)))
+    gi = obj.vertex_groups["blend"].index
+    for v in obj.data.vertices:
+        for g in v.groups:
+            if g.group == gi:
+                blend_w[v.index] = g.weight
     if skinlab is None:
         configs = configs[:2]
     for path in ('pose', 'frame'):
@@ -367,21 +385,28 @@ def bench_size(n_target, skinlab, skinlab_error, args):
                     record = (path, ref_key) not in refs
                     run_block(blk, obj, arm, path, None, args.budget, refs, (path, ref_key), record)
                 else:
-                    method = "LBS" if cfg == "skinlab_lbs" else "DQS"
+                    method = SKINLAB_METHODS[cfg]
                     arm_mod.use_deform_preserve_volume = False
                     fresh = not skinlab.status(obj)["active"]
+                    cor_before = skinlab.status(obj)["cor_count"] if not fresh else 0
                     t0 = time.perf_counter()
                     skinlab.add(obj, method=method)
                     dt = 1e3 * (time.perf_counter() - t0)
                     if fresh:
                         bind_ms.append(dt)
                         status_after_add = skinlab.status(obj)
+                    st = skinlab.status(obj)
+                    if method == "COR" and st["cor_count"] > cor_before:
+                        cor_ms.append(st["cor_ms"])
+                    key = {"LBS": "lbs", "DQS": "pv", "BLEND": "blend", "COR": "cor"}[method]
+                    if key == "blend" and (path, "blend") not in refs:
+                        refs[(path, "blend")] = mix_refs(refs[(path, "lbs")], refs[(path, "pv")], blend_w)
                     for _ in range(3):  # the API call alone: pose matrices + kernel, nothing written
                         t0 = time.perf_counter()
                         skinlab.deform(obj, method=method)
                         deform_call_ms.append(1e3 * (time.perf_counter() - t0))
-                    run_block(blk, obj, arm, path, skinlab, args.budget, refs,
-                              (path, "lbs" if method == "LBS" else "pv"), False)
+                    run_block(blk, obj, arm, path, skinlab, args.budget, refs, (path, key),
+                              key == "cor" and (path, "cor") not in refs)
         if skinlab is not None and skinlab.status(obj)["active"]:
             skinlab.remove(obj)
     arm.animation_data_clear()
@@ -397,9 +422,28 @@ def bench_size(n_target, skinlab, skinlab_error, args):
         res["skinlab_add_ms_all"] = bind_ms
         res["skinlab_deform_call_ms"] = sorted(deform_call_ms)[len(deform_call_ms) // 2] if deform_call_ms else None
         res["skinlab_status"] = status_after_add
+        res["skinlab_cor_precompute_ms"] = cor_ms
     else:
         res["skinlab_error"] = skinlab_error
     return res
+
+
+SKINLAB_METHODS = {"skinlab_lbs": "LBS", "skinlab_dqs": "DQS", "skinlab_blend": "BLEND", "skinlab_cor": "COR"}
+
+
+def mix_refs(lbs, pv, blend_w):
+    """{pose: (1 - b) LBS + b Preserve Volume, b a vertex's blend factor}: BLEND's reference from Blender's two."""
+    out = {}
+    for k in lbs:
+        if k not in pv:
+            continue
+        a, d = lbs[k], pv[k]
+        m = array('f', bytes(4 * len(a)))
+        for i in range(len(a)):
+            b = blend_w[i // 3]
+            m[i] = (1.0 - b) * a[i] + b * d[i]
+        out[k] = m
+    return out
 
 
 def ratios(res):
@@ -438,8 +482,9 @@ def check_rows(res, tol):
                 continue
             ok = (s["handler_misses"] == 0 and s["probe_unchanged"] == 0 and s["max_diff_vs_reference"] is not None
                   and s["max_diff_vs_reference"] <= tol)
-            rows.append((path, cfg, "handler missed %d, probe unchanged %d, max diff vs Armature %s (tolerance %.0e),"
-                         " vs previous pose %s" % (s["handler_misses"], s["probe_unchanged"],
+            vs = {"skinlab_cor": "its first round", "skinlab_blend": "the Armature LBS/PV mix"}.get(cfg, "Armature")
+            rows.append((path, cfg, ("handler missed %d, probe unchanged %d, max diff vs " + vs + " %s (tolerance "
+                                     "%.0e), vs previous pose %s") % (s["handler_misses"], s["probe_unchanged"],
                                                    fmt(s["max_diff_vs_reference"], "%.2e"), tol,
                                                    fmt(s["max_diff_vs_previous_pose"], "%.2e")), ok))
     return rows
@@ -530,7 +575,8 @@ def main():
 
 
 NAMES = {"armature_lbs": "Armature modifier", "armature_pv": "Armature, Preserve Volume",
-         "skinlab_lbs": "Skinlab LBS", "skinlab_dqs": "Skinlab DQS"}
+         "skinlab_lbs": "Skinlab LBS", "skinlab_dqs": "Skinlab DQS", "skinlab_blend": "Skinlab BLEND",
+         "skinlab_cor": "Skinlab COR"}
 
 
 def markdown(doc):
@@ -559,7 +605,7 @@ def markdown(doc):
                                                      fmt(q.get("armature_pv_over_lbs")),
                                                      fmt(q.get("skinlab_dqs_over_lbs"))))
         for path, p in r["paths"].items():
-            h = [(NAMES[c], p[c].get("handler_median_ms")) for c in ("skinlab_lbs", "skinlab_dqs") if c in p]
+            h = [(NAMES[c], p[c].get("handler_median_ms")) for c in SKINLAB_METHODS if c in p]
             if h:
                 L.append("%s: of each update, Skinlab's handler (pose read, kernel, attribute write) took %s; the "
                          "rest is Blender's evaluation." % (path, ", ".join("%s %s ms" % (n, fmt(v)) for n, v in h)))
@@ -569,6 +615,9 @@ def markdown(doc):
                      "write): %.0f ms (each: %s); `skinlab.deform` call alone (pose + kernel, nothing written): "
                      "%.2f ms." % (r["skinlab_add_ms"], ", ".join("%.0f" % x for x in r["skinlab_add_ms_all"]),
                                    r["skinlab_deform_call_ms"]))
+        if r.get("skinlab_cor_precompute_ms"):
+            L.append("COR precompute (`skl_bind_compute_cor` on the mesh's triangles, once a bind): %s ms." % ", ".join(
+                "%.0f" % x for x in r["skinlab_cor_precompute_ms"]))
         L.append("Scene built in %.2f s (vertex groups %.2f s, %d VertexGroup.add batches). LBS vs Preserve Volume "
                  "differ by up to %.3g." % (s["build_s"], s["vertex_groups_s"], s["vertex_group_batches"],
                                             r["lbs_vs_preserve_volume_max_diff"]))
