@@ -1,7 +1,7 @@
 """Render an LBS-vs-DQS comparison: one copy of a character per method, side by side, the camera orbiting 360.
 
     blender -b --factory-startup --python-exit-code 1 --python tools/turntable.py -- \
-        --input FILE|arm --methods lbs,dqs[,armature][,heat] --out DIR [--action NAME] [--frame N] [--pose P]
+        --input FILE|arm --methods lbs,dqs[,blend][,cor][,armature][,heat] --out DIR [--action NAME] [--frame N] [--pose P]
         [--frames START:END] [--orbit-frames N] [--engine workbench|eevee|cycles] [--resolution WxH]
         [--closeup BONE|auto] [--bend DEG] [--twist DEG] [--sweep bend|twist] [--azimuth DEG]
         [--backend auto|skinlab|armature] [--fps N] [--no-video]
@@ -33,7 +33,8 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def parse_args(argv):
     p = argparse.ArgumentParser(prog='turntable.py', description=__doc__.split('\n\n')[0])
     p.add_argument('--input', required=True, help='a .blend/.glb/.gltf/.fbx, a Pinocchio .obj, or "arm"')
-    p.add_argument('--methods', default='lbs,dqs', help='comma list of lbs, dqs, armature, armature-lbs, heat')
+    p.add_argument('--methods', default='lbs,dqs',
+                   help='comma list of lbs, dqs, blend, cor (Skinlab only), armature, armature-lbs, heat')
     p.add_argument('--out', required=True, help='output folder')
     p.add_argument('--action', help='action to play on the armature')
     p.add_argument('--frame', type=int, help='scene frame to pose the character at')

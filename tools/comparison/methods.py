@@ -5,6 +5,8 @@ Column keys (the --methods values):
                     Armature modifier with Preserve Volume off / on, and the label says so
     armature        Blender's Armature modifier, Preserve Volume on (Blender's own DQS): the reference column
     armature-lbs    Blender's Armature modifier, Preserve Volume off
+    blend, cor      Skinlab's BLEND (a per-vertex LBS/DQS mix: the mesh's obj.skinlab.blend_group, else its
+                    blend_factor, 0.5 by default) and COR (Optimized Centers of Rotation); Skinlab only
 """
 import os
 import sys
@@ -13,7 +15,8 @@ from array import array
 import bpy
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-KEYS = ('lbs', 'dqs', 'armature', 'armature-lbs')
+KEYS = ('lbs', 'dqs', 'armature', 'armature-lbs', 'blend', 'cor')
+SKINLAB_ONLY = {'blend': ('BLEND', 'Skinlab Blend'), 'cor': ('COR', 'Skinlab COR')}
 
 
 class Column:
@@ -21,7 +24,7 @@ class Column:
         self.key = key            # the --methods value
         self.label = label        # what the image says
         self.backend = backend    # 'skinlab' or 'armature'
-        self.method = method      # 'LBS' or 'DQS'
+        self.method = method      # 'LBS', 'DQS', 'BLEND' or 'COR'
         self.objects = []         # this column's mesh copies
         self.collection = None
 
@@ -65,11 +68,19 @@ def columns_for(keys, backend='auto'):
     sk = None
     if backend in ('auto', 'skinlab') and any(k in ('lbs', 'dqs') for k in keys):
         sk = load_skinlab(required=(backend == 'skinlab'))
+    if any(k in SKINLAB_ONLY for k in keys):
+        if backend == 'armature':
+            raise ValueError('methods %s need Skinlab, not --backend armature' % ', '.join(
+                k for k in keys if k in SKINLAB_ONLY))
+        sk = load_skinlab(required=True)
     cols = []
     for k in keys:
         if k not in KEYS:
             raise ValueError('unknown method %r (choose from %s)' % (k, ', '.join(KEYS)))
-        if k in ('lbs', 'dqs'):
+        if k in SKINLAB_ONLY:
+            m, label = SKINLAB_ONLY[k]
+            cols.append(Column(k, label, 'skinlab', m))
+        elif k in ('lbs', 'dqs'):
             m = k.upper()
             if sk is not None:
                 cols.append(Column(k, 'Skinlab ' + m, 'skinlab', m))
