@@ -3,7 +3,8 @@
     blender -b --factory-startup --python-exit-code 1 --python tools/report.py -- [--out docs] [--no-images]
         [--backend skinlab|armature] [--frames N]
 
-Measures, with Skinlab's two methods (skinlab.deform) and Blender's Armature modifier as the reference:
+Measures, with Skinlab's methods (skinlab.deform: LBS, DQS, and where Skinlab loads BLEND at factor 0.5 and COR)
+and Blender's Armature modifier as the reference:
   - the procedural arm (tools/comparison/arm.py): volume change against the rest pose, the smallest radius ratio
     in the twisted joint (forearm twist 0..180 degrees), the largest distance between LBS and DQS;
   - every character in data/gltf over its first animation clip: the same where the mesh is closed, the largest
@@ -29,6 +30,7 @@ from comparison import load, measure, methods  # noqa: E402
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 COMMAND = 'blender -b --factory-startup --python-exit-code 1 --python tools/report.py'
 TWISTS = (0, 30, 60, 90, 120, 150, 180)
+EXTRA = ('BLEND', 'COR')  # Skinlab-only methods, measured when Skinlab loads (BLEND at its default factor, 0.5)
 BENDS = (0, 30, 60, 90, 120)
 
 
@@ -106,6 +108,13 @@ def pct(v):
     return '%+.2f%%' % (100.0 * v)
 
 
+def opt(v, f=None):
+    """A measure of a Skinlab-only method: 'n/a' when Skinlab did not load."""
+    if v is None:
+        return 'n/a'
+    return pct(v) if f is None else f % v
+
+
 def arm_section(backend):
     """Procedural arm: twist and bend sweeps. Returns (markdown lines, facts for the summary)."""
     meshes, rig = load.load('arm')
@@ -135,6 +144,11 @@ def arm_section(backend):
             r['ratio_' + m] = measure.radius_ratio(rest, use[m], ring, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
             r['vsbl_' + m] = max(measure.distances(use[m], bl[m])) if sk['LBS'] is not None else None
         r['lbs_dqs'] = max(measure.distances(use['LBS'], use['DQS']))
+        for m in EXTRA:
+            pos = d.skinlab(m)[0] if d.sk is not None else None
+            r['vol_' + m] = measure.signed_volume(pos, tris) / v0 - 1.0 if pos is not None else None
+            r['ratio_' + m] = (measure.radius_ratio(rest, pos, ring, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+                               if pos is not None else None)
         rows.append(r)
     src = 'Skinlab' if d.sk is not None else 'Blender\'s Armature modifier (Skinlab not loaded)'
     out = ['## The procedural arm', '',
@@ -152,16 +166,20 @@ def arm_section(backend):
         out += ['### %s' % title, '']
         if not twist:
             out += ['(No radius ratio here: a bend has no single axis to measure the radius against.)', '']
-        out += ['| angle |' + (' LBS radius ratio | DQS radius ratio |' if twist else '') +
-                ' LBS volume | DQS volume | largest LBS-DQS distance | Skinlab vs Blender, LBS / DQS |',
-                '|---:|' + ('---:|---:|' if twist else '') + '---:|---:|---:|---:|']
+        out += ['| angle |' + (' LBS radius ratio | DQS radius ratio | BLEND radius ratio | COR radius ratio |'
+                               if twist else '') +
+                ' LBS volume | DQS volume | BLEND volume | COR volume | largest LBS-DQS distance | '
+                'Skinlab vs Blender, LBS / DQS |',
+                '|---:|' + ('---:|---:|---:|---:|' if twist else '') + '---:|---:|---:|---:|---:|---:|']
         for r in rows:
             if r['kind'] != kind:
                 continue
             agree = ('%.1e / %.1e' % (r['vsbl_LBS'], r['vsbl_DQS'])) if r['vsbl_LBS'] is not None else 'n/a'
-            ratios = '%.3f | %.3f | ' % (r['ratio_LBS'], r['ratio_DQS']) if twist else ''
-            out.append('| %d | %s%s | %s | %.4f | %s |' % (
-                r['angle'], ratios, pct(r['vol_LBS']), pct(r['vol_DQS']), r['lbs_dqs'], agree))
+            ratios = ('%.3f | %.3f | %s | %s | ' % (r['ratio_LBS'], r['ratio_DQS'], opt(r['ratio_BLEND'], '%.3f'),
+                                                     opt(r['ratio_COR'], '%.3f')) if twist else '')
+            out.append('| %d | %s%s | %s | %s | %s | %.4f | %s |' % (
+                r['angle'], ratios, pct(r['vol_LBS']), pct(r['vol_DQS']), opt(r['vol_BLEND']), opt(r['vol_COR']),
+                r['lbs_dqs'], agree))
         out.append('')
     t180 = next(r for r in rows if r['kind'] == 'twist' and r['angle'] == 180)
     b120 = next(r for r in rows if r['kind'] == 'bend' and r['angle'] == 120)
@@ -201,8 +219,8 @@ def character_section(path, backend, n_frames):
                 pos, t = d.blender(m)
                 bl[(f, m)] = pos
                 bl_t[m].append(t)
-        sk_t = {'LBS': [], 'DQS': []}
-        vol = {'LBS': [], 'DQS': []}
+        sk_t = {'LBS': [], 'DQS': [], 'BLEND': [], 'COR': []}
+        vol = {'LBS': [], 'DQS': [], 'BLEND': [], 'COR': []}
         dist, agree = 0.0, {'LBS': 0.0, 'DQS': 0.0}
         for f in frames:
             scene.frame_set(f)
@@ -218,6 +236,13 @@ def character_section(path, backend, n_frames):
                 if closed and abs(v0) > 0:
                     vol[m].append(measure.signed_volume(pos, tris) / v0 - 1.0)
             dist = max(dist, max(measure.distances(use['LBS'], use['DQS'])))
+            for m in EXTRA:
+                if d.sk is None:
+                    break
+                pos, t = d.skinlab(m)
+                sk_t[m].append(t)
+                if closed and abs(v0) > 0:
+                    vol[m].append(measure.signed_volume(pos, tris) / v0 - 1.0)
         res.append({'file': name, 'mesh': ob.name, 'verts': len(rest) // 3, 'bones': len(rig.data.bones),
                     'closed': closed, 'frames': frames, 'action': act.name if act else None,
                     'vol': vol, 'dist': dist, 'diag': diag, 'agree': agree if d.sk else None,
@@ -316,17 +341,22 @@ def characters_md(results):
            'the depsgraph plus the C kernel; not the attribute write or the Geometry Nodes evaluation that '
            'showing the result adds), and for Blender\'s Armature modifier the median of 3 depsgraph updates '
            'of that one object (the whole modifier evaluation, the mesh copy included).', '',
-           '| file | mesh | vertices | bones | closed | frames | LBS volume | DQS volume | largest LBS-DQS distance '
-           '| Skinlab vs Blender, LBS / DQS | Skinlab LBS / DQS ms | Blender LBS / DQS ms |',
-           '|---|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|']
+           '| file | mesh | vertices | bones | closed | frames | LBS volume | DQS volume | BLEND volume | COR volume '
+           '| largest LBS-DQS distance | Skinlab vs Blender, LBS / DQS | Skinlab LBS / DQS / BLEND / COR ms '
+           '| Blender LBS / DQS ms |',
+           '|---|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|']
     for r in results:
         fr = r['frames']
-        out.append('| %s | %s | %d | %d | %s | %s (%d) | %s | %s | %.4g (%.2f%%) | %s | %s | %.2f / %.2f |' % (
+        ext = [m for m in EXTRA if m in r['sk_ms']]
+        out.append(('| %s | %s | %d | %d | %s | %s (%d) | %s | %s | %s | %s | %.4g (%.2f%%) | %s | %s '
+                    '| %.2f / %.2f |') % (
             r['file'], r['mesh'], r['verts'], r['bones'], 'yes' if r['closed'] else 'no',
             '%d..%d' % (fr[0], fr[-1]), len(fr), vol_range(r['vol']['LBS']), vol_range(r['vol']['DQS']),
+            vol_range(r['vol']['BLEND']) if 'BLEND' in ext else 'n/a',
+            vol_range(r['vol']['COR']) if 'COR' in ext else 'n/a',
             r['dist'], 100.0 * r['dist'] / r['diag'] if r['diag'] else 0.0,
             ('%.1e / %.1e' % (r['agree']['LBS'], r['agree']['DQS'])) if r['agree'] else 'n/a',
-            ('%.3f / %.3f' % (r['sk_ms']['LBS'], r['sk_ms']['DQS'])) if r['sk_ms'] else 'n/a',
+            (' / '.join('%.3f' % r['sk_ms'][m] for m in ('LBS', 'DQS') + tuple(ext))) if r['sk_ms'] else 'n/a',
             r['bl_ms']['LBS'], r['bl_ms']['DQS']))
     out.append('')
     return out
