@@ -49,6 +49,7 @@ class Expansion:
 
     def __init__(self):
         self.slots = []
+        self.rest_side = []  # per slot: inv(R_a) (joint rest, bone space) for a joint, None for a plain bone
         self.first_slot = []
         self.segments = []
         self.offsets = self.bones = self.weights = None
@@ -93,8 +94,9 @@ def expand(arm_obj, bone_names, rest, offsets, bones, weights, mesh_to_arm):
     bb = bbone_indices(arm_obj, bone_names)
     if not bb:
         return None
-    is_bb = set(bb)
-    if not any(b in is_bb for b in bones):
+    # Only B-Bones that some vertex follows get slots; the others deform nothing and stay one slot.
+    is_bb = set(bb) & set(bones)
+    if not is_bb:
         return None
     pose = arm_obj.pose
     if pose is None:
@@ -112,9 +114,12 @@ def expand(arm_obj, bone_names, rest, offsets, bones, weights, mesh_to_arm):
             if pb is None:
                 raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
             finders[i] = _segment_finder(pb, bone, segs)
+            # The rest side depends on the rest only; an edited rest makes the expansion again (bindcache).
+            x.rest_side.extend(_segment(pb, a, True).inverted_safe() for a in range(segs + 1))
         else:
             x.segments.append(1)
             x.slots.append((i, -1))
+            x.rest_side.append(None)
     first = x.first_slot
     m = mesh_to_arm
     new_off, new_bones, new_w = [0], [], []
@@ -194,7 +199,7 @@ def pose_matrices(mesh_obj, arm_obj, bone_names, x, rest_inv=None, armature_spac
     pbones = pose.bones
     flat = []
     cur, pb, base, inv = -1, None, None, None
-    for i, joint in x.slots:
+    for (i, joint), rest_side in zip(x.slots, x.rest_side):
         if i != cur:
             name = bone_names[i]
             pb = pbones.get(name)
@@ -206,6 +211,5 @@ def pose_matrices(mesh_obj, arm_obj, bone_names, x, rest_inv=None, armature_spac
         if joint < 0:
             _put34(base @ inv @ b, flat)
         else:
-            seg = _segment(pb, joint, False) @ _segment(pb, joint, True).inverted_safe()
-            _put34(base @ seg @ inv @ b, flat)
+            _put34(base @ _segment(pb, joint, False) @ rest_side @ inv @ b, flat)
     return array('f', flat)
