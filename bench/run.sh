@@ -3,6 +3,7 @@
 #   bench/run.sh            kernel benchmark, then the Blender benchmark on every Blender tools/blender.sh finds
 #   bench/run.sh kernel     only the kernel benchmark   (-> build/bench/kernel.json, kernel.md)
 #   bench/run.sh blender    only the Blender benchmark  (-> build/bench/blender-VERSION.json, .md)
+#   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
 # Needs build/lib/libskinlab.so and build/skinlab/ (./build.sh makes both). Exits non-zero if any part failed,
 # after running the others.
@@ -41,6 +42,7 @@ case "$what" in
   all) kernel "$@" || status=1; blender_all || status=1 ;;
   kernel) kernel "$@" || status=1 ;;
   blender) blender_all || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender] [kernel options]" >&2; exit 2 ;;
+  methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods] [kernel options]" >&2; exit 2 ;;
 esac
 exit $status

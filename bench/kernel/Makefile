@@ -13,10 +13,12 @@ CFLAGS ?= -O2 -g
 ALL_CFLAGS := -std=c11 $(CFLAGS) $(WARN) -I$(REPO)/csrc/include -pthread
 SRCS := main.c mesh.c stream.c check.c
 OBJS := $(SRCS:%.c=$(OBJ)/%.o)
+# bench_methods (BLEND, COR and the COR precompute): its own main, the shared mesh and stream code.
+METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
 
 .PHONY: all objects clean FORCE
-all: $(OUT)/bench_kernel
-objects: $(OBJS)
+all: $(OUT)/bench_kernel $(OUT)/bench_methods
+objects: $(OBJS) $(OBJ)/methods.o
 
 $(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
 	$(CC) $(ALL_CFLAGS) -DBENCH_CFLAGS='"$(CC) $(ALL_CFLAGS)"' -c $< -o $@
@@ -24,6 +26,9 @@ $(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
 # Always relinked (it is cheap): the rpath names LIBDIR, which make cannot see change.
 $(OUT)/bench_kernel: $(OBJS) $(LIBDIR)/libskinlab.so FORCE
 	$(CC) $(ALL_CFLAGS) -o $@ $(OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
+
+$(OUT)/bench_methods: $(METHODS_OBJS) $(LIBDIR)/libskinlab.so FORCE
+	$(CC) $(ALL_CFLAGS) -o $@ $(METHODS_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
 
 $(OBJ):
 	mkdir -p $@

@@ -15,9 +15,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Steps a merged pair weight is quantised to: fine against sigma (0.1) so merging moves s little, coarse enough
- * that a joint's pair has a few hundred entries, not one per piece. */
-#define COR_Q 256.0
+/* Steps a merged pair weight is quantised to. Merged entries keep their area-weighted mean weights, so merging
+ * within a cell of 1/32 (against sigma = 0.1) moves s little; coarse enough that a pair has a few hundred entries
+ * (the cost of every vertex visit), not one a piece. */
+#define COR_Q 32.0
 /* Most pieces per edge (subdivide >= 0.05 and weights in [0, 1] need at most 21). */
 #define COR_MAX_CUTS 32
 
@@ -222,16 +223,16 @@ static int add_triangle(cor_map *m, const skl_bind *b, const sparse *s, const ui
     return 1;
 }
 
-/* A merged entry, ready to visit. */
-typedef struct cor_entry {
-    double tj, tk, a, ax, ay, az;
-} cor_entry;
+/* The merged entries, ready to visit, by key; one array a quantity (4-wide loads). */
+typedef struct cor_entries {
+    double *tj, *tk, *tjk, *a, *ax, *ay, *az;
+} cor_entries;
 
 typedef struct cor_job {
     skl_kernel_args base; /* first: the pool hands this pointer to the worker function */
     const sparse *s;
     const uint64_t *keys; /* sorted */
-    const cor_entry *ent;
+    cor_entries ent;
     size_t n_ent;
     const uint32_t *uniq; /* a vertex of each distinct weight vector */
     size_t n_uniq;
@@ -253,32 +254,82 @@ static size_t lower_bound(const uint64_t *k, size_t n, uint64_t key)
     return lo;
 }
 
-static void centre_tasks(const skl_kernel_args *a, size_t t0, size_t t1)
+/* exp(-x) for x >= 0, 4 at a time, no libm call (the inner loop's cost): x = n ln2 + r, |r| <= ln2/2, exp(-r) by a
+ * degree-7 Taylor polynomial (relative error below 1e-8), 2^-n by the exponent bits. x is capped at 700 (the
+ * result is then ~1e-304, far below any term that counts). GCC vector extensions: SSE2 or better, same results on
+ * every thread. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef int64_t v4l __attribute__((vector_size(32)));
+
+static inline __attribute__((always_inline)) void exp_neg4(v4d *xio)
+{
+    v4d x = *xio;
+    const v4d cap = {700.0, 700.0, 700.0, 700.0};
+    const v4l over = x > cap;
+    x = (v4d)(((v4l)x & ~over) | ((v4l)cap & over));
+    const double magic = 6755399441055744.0; /* 1.5 * 2^52: adding it rounds to an integer in the low bits */
+    const v4d m4 = {magic, magic, magic, magic};
+    const v4d t = x * 1.4426950408889634 + m4;
+    const v4d n = t - m4;
+    const v4l ni = (v4l)t - (v4l)m4;
+    const v4d r = -((x - n * 0.6931471803691238) - n * 1.9082149292705877e-10); /* -r, as a Cody-Waite split */
+    v4d p = r * (1.0 / 5040.0) + (1.0 / 720.0);
+    p = p * r + (1.0 / 120.0);
+    p = p * r + (1.0 / 24.0);
+    p = p * r + (1.0 / 6.0);
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    const v4l bits = (1023 - ni) << 52;
+    *xio = p * (v4d)bits;
+}
+
+#define LOAD4(v, p) memcpy(&(v), (p), sizeof(v4d))
+
+static inline __attribute__((always_inline)) void centre_body(const skl_kernel_args *a, size_t t0, size_t t1)
 {
     const cor_job *J = (const cor_job *)(const void *)a;
+    const cor_entries *E = &J->ent;
     size_t u1 = t1 * COR_UNIQ_PER_TASK;
     if (u1 > J->n_uniq) u1 = J->n_uniq;
     for (size_t u = t0 * COR_UNIQ_PER_TASK; u < u1; u++) {
         const uint32_t v = J->uniq[u];
         const size_t o0 = J->s->off[v], o1 = J->s->off[v + 1];
-        double num[3] = {0.0, 0.0, 0.0}, den = 0.0;
+        v4d nx = {0}, ny = {0}, nz = {0}, dn = {0};
         for (size_t x = o0; x < o1; x++) {
             for (size_t y = x + 1; y < o1; y++) {
                 const double wj = J->s->w[x], wk = J->s->w[y], wjk = wj * wk;
                 const uint64_t pair = (uint64_t)J->s->bone[x] << 48 | (uint64_t)J->s->bone[y] << 32;
-                size_t e = lower_bound(J->keys, J->n_ent, pair);
-                const uint64_t stop = pair + (1ull << 32);
-                for (; e < J->n_ent && J->keys[e] < stop; e++) {
-                    const cor_entry *E = &J->ent[e];
-                    const double diff = wj * E->tk - wk * E->tj;
-                    const double sim = wjk * E->tj * E->tk * exp(-diff * diff * J->inv_s2);
-                    num[0] += sim * E->ax;
-                    num[1] += sim * E->ay;
-                    num[2] += sim * E->az;
-                    den += sim * E->a;
+                const size_t e0 = lower_bound(J->keys, J->n_ent, pair);
+                const size_t e1 = e0 + lower_bound(J->keys + e0, J->n_ent - e0, pair + (1ull << 32));
+                const v4d vj = {wj, wj, wj, wj}, vk = {wk, wk, wk, wk}, s2 = {J->inv_s2, J->inv_s2, J->inv_s2, J->inv_s2};
+                const v4d vjk = {wjk, wjk, wjk, wjk};
+                for (size_t e = e0; e < e1; e += 4) {
+                    v4d tj, tk, tjk, ea, ex, ey, ez;
+                    if (e + 4 <= e1) {
+                        LOAD4(tj, E->tj + e), LOAD4(tk, E->tk + e), LOAD4(tjk, E->tjk + e);
+                        LOAD4(ea, E->a + e), LOAD4(ex, E->ax + e), LOAD4(ey, E->ay + e), LOAD4(ez, E->az + e);
+                    } else { /* the range's tail: missing lanes weigh 0 */
+                        tj = tk = tjk = ea = ex = ey = ez = (v4d){0};
+                        for (size_t l = 0; e + l < e1; l++) {
+                            tj[l] = E->tj[e + l], tk[l] = E->tk[e + l], tjk[l] = E->tjk[e + l];
+                            ea[l] = E->a[e + l], ex[l] = E->ax[e + l], ey[l] = E->ay[e + l], ez[l] = E->az[e + l];
+                        }
+                    }
+                    const v4d diff = vj * tk - vk * tj;
+                    v4d g = diff * diff * s2;
+                    exp_neg4(&g);
+                    const v4d sim = vjk * tjk * g;
+                    nx += sim * ex;
+                    ny += sim * ey;
+                    nz += sim * ez;
+                    dn += sim * ea;
                 }
             }
         }
+        const double num[3] = {(nx[0] + nx[1]) + (nx[2] + nx[3]), (ny[0] + ny[1]) + (ny[2] + ny[3]),
+                               (nz[0] + nz[1]) + (nz[2] + nz[3])};
+        const double den = (dn[0] + dn[1]) + (dn[2] + dn[3]);
         double *o = J->out + 3 * u;
         if (den > 0.0) {
             /* a convex combination of centroids: finite, inside the mesh's bounds */
@@ -289,6 +340,14 @@ static void centre_tasks(const skl_kernel_args *a, size_t t0, size_t t1)
             o[0] = o[1] = o[2] = NAN; /* nothing similar: each vertex of this vector keeps its own rest position */
         }
     }
+}
+
+/* The same code twice: plain (SSE2), and compiled for AVX2 where the context uses it (one register a v4d). No
+ * contraction into FMA in ISO C mode, so both give the same bits. */
+static void centre_tasks(const skl_kernel_args *a, size_t t0, size_t t1) { centre_body(a, t0, t1); }
+__attribute__((target("avx2"))) static void centre_tasks_avx2(const skl_kernel_args *a, size_t t0, size_t t1)
+{
+    centre_body(a, t0, t1);
 }
 
 /* Same weight vector (bones and weight bits)? */
@@ -326,7 +385,7 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     sparse s = {0};
     cor_map m = {0};
     uint64_t *sorted = NULL, *ukeys = NULL;
-    cor_entry *ent = NULL;
+    double *ent = NULL;
     uint32_t *uniq = NULL, *vid = NULL, *utab = NULL;
     double *ucen = NULL;
     uint16_t *ub = NULL;
@@ -345,8 +404,9 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     const size_t ne = m.n;
     sorted = malloc((ne ? ne : 1) * 2 * sizeof *sorted);
     ukeys = malloc((ne ? ne : 1) * sizeof *ukeys);
-    ent = malloc((ne ? ne : 1) * sizeof *ent);
+    ent = malloc((ne ? ne : 1) * 7 * sizeof *ent);
     if (!sorted || !ukeys || !ent) goto oom;
+    const cor_entries E = {ent, ent + ne, ent + 2 * ne, ent + 3 * ne, ent + 4 * ne, ent + 5 * ne, ent + 6 * ne};
     for (size_t i = 0; i < ne; i++) {
         sorted[2 * i] = m.ekeys[i];
         sorted[2 * i + 1] = i;
@@ -355,12 +415,13 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     for (size_t i = 0; i < ne; i++) {
         const cor_acc *A = &m.acc[sorted[2 * i + 1]];
         ukeys[i] = sorted[2 * i];
-        ent[i].tj = A->aj / A->a;
-        ent[i].tk = A->ak / A->a;
-        ent[i].a = A->a;
-        ent[i].ax = A->ax;
-        ent[i].ay = A->ay;
-        ent[i].az = A->az;
+        E.tj[i] = A->aj / A->a;
+        E.tk[i] = A->ak / A->a;
+        E.tjk[i] = E.tj[i] * E.tk[i];
+        E.a[i] = A->a;
+        E.ax[i] = A->ax;
+        E.ay[i] = A->ay;
+        E.az[i] = A->az;
     }
 
     /* distinct weight vectors of the vertices with two bones or more, in vertex order */
@@ -388,8 +449,8 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     cen = aligned_alloc(64, (n_vec * sizeof(float) + 63u) & ~(size_t)63u);
     if (!ucen || !cen) goto oom;
 
-    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL}, &s, ukeys, ent, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
-    skl_pool_run(&ctx->pool, centre_tasks, &job.base, (nu + COR_UNIQ_PER_TASK - 1) / COR_UNIQ_PER_TASK);
+    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
+    skl_pool_run(&ctx->pool, ctx->simd == SKL_SIMD_AVX2 ? centre_tasks_avx2 : centre_tasks, &job.base, (nu + COR_UNIQ_PER_TASK - 1) / COR_UNIQ_PER_TASK);
 
     for (size_t v = 0; v < n; v++) {
         for (int e = 0; e < 3; e++)
