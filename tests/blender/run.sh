@@ -38,8 +38,9 @@ if [ "${1:-}" = "--one" ]; then
   f=$(num failures); e=$(num errors); s=$(num skipped); u=$(num unexpected\ successes)
   ran=${ran:-0}; f=${f:-0}; e=${e:-0}; s=${s:-0}; u=${u:-0}
   failed=$((f + e + u)); skipped=$s; passed=$((ran - failed - skipped))
+  [ "$passed" -ge 0 ] || passed=0  # a failed setUpClass is an error of no test case run
   # No unittest summary (crash, import error, timeout) or an exit code that disagrees with it: the file fails.
-  if [ -z "$summary" ] || [ "$ran" -eq 0 ]; then failed=$((failed + 1));
+  if [ -z "$summary" ] || { [ "$ran" -eq 0 ] && [ "$failed" -eq 0 ]; }; then failed=$((failed + 1));
   elif [ "$rc" -ne 0 ] && [ "$failed" -eq 0 ] && ! { [ "$CI" = true ] && [ "$skipped" -gt 0 ]; }; then failed=1;
   elif [ "$rc" -eq 0 ] && [ "$failed" -gt 0 ]; then
     echo "run.sh: Blender exited 0 although $failed test case(s) failed (common.main should exit 1)" >>"$log"; fi
