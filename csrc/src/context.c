@@ -151,9 +151,15 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     if (method == SKL_METHOD_BLEND) {
         /* fn is DQS's kernel (tables filled above); LBS's tables are per bone, cheap */
         skl_pose_lbs(ctx->mats, m, n_bones);
-        args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
-        args.dqs = fn;
-        fn = skl_blend_chunks;
+        if (bind->pairs && (fn == skl_dqs_avx2 || fn == skl_dqs_n_avx2)) {
+            /* unscaled, with the pair table: one pass blends both (its table after DQS's) */
+            skl_pose_cor_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
+            fn = nrm ? skl_blend_n_avx2 : skl_blend_avx2;
+        } else {
+            args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
+            args.dqs = fn;
+            fn = skl_blend_chunks;
+        }
     }
     skl_pool_run(&ctx->pool, fn, &args.base, bind->n_chunks);
     return SKL_OK;

@@ -148,12 +148,16 @@ typedef struct skl_blend_args {
 void skl_blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
-/* COR per pair: the slot bone's rotation signed against the strongest (4), 0 (4), its LBS columns (16). */
+/* COR and BLEND per pair: the slot bone's dual quaternion signed against the strongest (8), its LBS columns (16). */
 #define SKL_COR_PAIR_FLOATS 24u
 void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind);
 /* kernels_blend_avx2.c (bind->pairs required) */
 void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+/* BLEND, unscaled poses: pure chunks run the LBS or DQS kernel (pair_dqs holds DQS's pair table), mixed ones blend
+ * LBS and DQS together from the table skl_pose_cor_pairs wrote at pair_dqs + SKL_DQ_FLOATS * n_pairs. */
+void skl_blend_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_blend_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 
 /* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
  * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */

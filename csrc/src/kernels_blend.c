@@ -127,10 +127,7 @@ void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const s
         const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
         const float s = d < 0.0f ? -1.0f : 1.0f;
         float *o = tab + SKL_COR_PAIR_FLOATS * p;
-        for (int e = 0; e < 4; e++) {
-            o[e] = s * D[e];
-            o[4 + e] = 0.0f;
-        }
+        for (int e = 0; e < 8; e++) o[e] = s * D[e];
         for (int e = 0; e < 16; e++) o[8 + e] = M[e];
     }
 }
