@@ -64,6 +64,9 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
                                             description="Pose read + skinning + attribute write, in milliseconds")
     deform_count: bpy.props.IntProperty(name="Deforms", get=_entry_value("deform_count", 0),
                                         description="Deformations written in this session")
+    cor_ms: bpy.props.FloatProperty(name="COR Precompute", precision=1, get=_entry_value("cor_ms", 0.0),
+                                    description="Last computation of the centres of rotation, in milliseconds "
+                                    "(once a bind: again after a weight or topology change)")
 
 
 def _threads_changed(self, context):

@@ -51,6 +51,8 @@ class OBJECT_PT_skinlab(bpy.types.Panel):
             col.prop(s, "bones")
             col.prop(s, "last_deform_ms", text="Last Deform (ms)")
             col.prop(s, "deform_count")
+            if s.method == 'COR':
+                col.prop(s, "cor_ms", text="COR Precompute (ms)")
 
 
 def register():

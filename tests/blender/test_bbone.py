@@ -110,6 +110,17 @@ class BBoneReference(unittest.TestCase):
         obj, arm, frames = build_rig()
         self.match(obj, arm, frames, "B-Bones 5+6 segments, handles")
 
+    def test_moving_armature_object(self):
+        # The segment search reads the rest in armature space: moving the armature object against the mesh moves
+        # which joints a vertex follows (Blender's premat), so the expansion is made again.
+        obj, arm, frames = build_rig(seed=17)
+        for f in frames:
+            arm.location = (0.3 * (f % 3), -0.2 * f, 0.1 * f)
+            arm.rotation_euler = (0.1 * f, -0.05 * f, 0.2 * f)
+            arm.keyframe_insert("location", frame=f)
+            arm.keyframe_insert("rotation_euler", frame=f)
+        self.match(obj, arm, frames, "B-Bones, armature object moving")
+
     def test_status_has_no_warning(self):
         obj, arm, frames = build_rig()
         skinlab.add(obj, method='LBS')
