@@ -235,9 +235,10 @@ static void mat_rotation(float *m, const float axis[3], double angle, const floa
 static void random_rigid(float *m, size_t n_bones, float max_angle)
 {
     for (size_t i = 0; i < n_bones; i++) {
-        float ax[3] = {rndf(-1, 1), rndf(-1, 1), rndf(-1, 1)};
-        float l = sqrtf(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]) + 1e-6f;
-        for (int k = 0; k < 3; k++) ax[k] /= l;
+        /* a unit axis (to float precision), so the matrix is a rotation to float precision too */
+        float ax[3] = {rndf(0.1f, 1), rndf(-1, 1), rndf(-1, 1)};
+        const double l = sqrt((double)ax[0] * ax[0] + (double)ax[1] * ax[1] + (double)ax[2] * ax[2]);
+        for (int k = 0; k < 3; k++) ax[k] = (float)(ax[k] / l);
         float c[3] = {rndf(-1, 1), rndf(-1, 1), rndf(-1, 1)};
         float t[3] = {rndf(-0.5f, 0.5f), rndf(-0.5f, 0.5f), rndf(-0.5f, 0.5f)};
         mat_rotation(m + 12 * i, ax, rndf(-max_angle, max_angle), c, t);
@@ -467,6 +468,77 @@ static void test_blend_option_errors(void)
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_OK);
     skl_bind_destroy(b);
     CHECK_RC(skl_deform(NULL, NULL, SKL_METHOD_COR + 1, NULL, 0, NULL, NULL, 0), SKL_ERR_NULL_ARGUMENT);
+    mesh_free(&m);
+}
+
+/* Each bone scaled (non-uniformly) as well as rotated: DQS takes its scale-split kernels, BLEND mixes them. */
+static void scale_bones(float *mats, size_t n_bones)
+{
+    for (size_t i = 0; i < n_bones; i++)
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++) mats[12 * i + 4 * (size_t)r + (size_t)c] *= 1.0f + 0.2f * (float)c + 0.05f * (float)(i % 3);
+}
+
+/* Checks BLEND's ends (0 = LBS, 1 = DQS) and its middle on one bind, for a pose given. */
+static void blend_ends_and_middle(const mesh *m, const float *mats, skl_context *c)
+{
+    const size_t n3 = 3 * m->n;
+    float *lp = malloc(n3 * 4), *dp = malloc(n3 * 4), *bp = malloc(n3 * 4), *ln = malloc(n3 * 4), *dn = malloc(n3 * 4);
+    float *bn = malloc(n3 * 4);
+    const float factors[3] = {0.0f, 1.0f, 0.5f};
+    for (int i = 0; i < 3; i++) {
+        skl_bind_options o = blend_options(NULL, factors[i]);
+        skl_bind *b = bind_mesh(m, &o);
+        if (i == 0) {
+            deform_ok(c, b, SKL_METHOD_LBS, mats, m->n_bones, lp, ln, m->n);
+            deform_ok(c, b, SKL_METHOD_DQS, mats, m->n_bones, dp, dn, m->n);
+        }
+        deform_ok(c, b, SKL_METHOD_BLEND, mats, m->n_bones, bp, bn, m->n);
+        if (i < 2) {
+            CHECK(max_diff(bp, i ? dp : lp, n3) <= 1e-6 && max_diff(bn, i ? dn : ln, n3) <= 1e-6);
+        } else {
+            double worst = 0.0;
+            for (size_t k = 0; k < n3; k++) worst = fmax(worst, fabs(bp[k] - 0.5 * ((double)lp[k] + dp[k])));
+            CHECK(worst <= 1e-5);
+        }
+        skl_bind_destroy(b);
+    }
+    free(lp), free(dp), free(bp), free(ln), free(dn), free(bn);
+}
+
+static void test_blend_scaled_pose(void)
+{
+    mesh m;
+    make_random(&m, 3000, 12, 4, 0);
+    float *mats = malloc(12 * m.n_bones * sizeof(float));
+    random_rigid(mats, m.n_bones, 2.0f);
+    scale_bones(mats, m.n_bones);
+    skl_context *c = new_ctx(2, 0);
+    blend_ends_and_middle(&m, mats, c);
+    skl_context_destroy(c);
+    free(mats);
+    mesh_free(&m);
+}
+
+/* More (strongest bone, bone) pairs than the sign table holds: BLEND and COR take their fallbacks. */
+static void test_methods_without_pair_table(void)
+{
+    mesh m;
+    make_random(&m, 60000, 2000, 5, 0);
+    float *mats = malloc(12 * m.n_bones * sizeof(float));
+    random_rigid(mats, m.n_bones, 2.0f);
+    skl_context *c = new_ctx(2, 0);
+    blend_ends_and_middle(&m, mats, c);
+    /* COR with every centre at rest (no triangles): R(q) (p - p) + LBS(p) = LBS */
+    skl_bind *b = bind_mesh(&m, NULL);
+    CHECK_RC(skl_bind_compute_cor(c, b, 0, NULL, 0, 0), SKL_OK);
+    float *cp = malloc(3 * m.n * 4), *lp = malloc(3 * m.n * 4);
+    deform_ok(c, b, SKL_METHOD_COR, mats, m.n_bones, cp, NULL, m.n);
+    deform_ok(c, b, SKL_METHOD_LBS, mats, m.n_bones, lp, NULL, m.n);
+    CHECK(max_diff(cp, lp, 3 * m.n) <= 1e-5);
+    skl_bind_destroy(b);
+    skl_context_destroy(c);
+    free(mats), free(cp), free(lp);
     mesh_free(&m);
 }
 
@@ -746,6 +818,8 @@ int main(void)
     RUN(test_blend_per_vertex_factors);
     RUN(test_blend_threads_bitwise);
     RUN(test_blend_option_errors);
+    RUN(test_blend_scaled_pose);
+    RUN(test_methods_without_pair_table);
     RUN(test_cor_twist_180_keeps_volume);
     RUN(test_cor_bend_90_keeps_volume_bulges_less);
     RUN(test_cor_bend_120_keeps_volume_bulges_less);
