@@ -16,7 +16,8 @@
  *   the posed mesh, both in the mesh's own space (the caller folds the object and armature transforms in).
  * - Finite values only: NaN or infinity anywhere is SKL_ERR_NOT_FINITE; a magnitude above SKL_MAX_ABS_VALUE is
  *   SKL_ERR_OUT_OF_RANGE (so that no finite input can overflow to a NaN output).
- * - Thread safety: a bind is immutable once created and may be used by several contexts at once. A context runs one
+ * - Thread safety: a bind is immutable once created (skl_bind_compute_cor aside, which adds its centres) and may be
+ *   used by several contexts at once. A context runs one
  *   call at a time; a second concurrent call on the same context returns SKL_ERR_BUSY instead of racing.
  * - Results are bitwise identical whatever the context's thread count, and whatever the order of a vertex's influences.
  */
@@ -72,8 +73,10 @@ typedef enum skl_method {
     SKL_METHOD_LBS = 0, /* linear blend skinning; normals by the cofactor of the blended 3x3 */
     SKL_METHOD_DQS = 1, /* dual quaternion linear blending (Kavan et al. 2007), scale as Blender 5.2 does it */
     /* Per-vertex mix p' = (1 - b) LBS(p) + b DQS(p), b the vertex's blend factor from the bind options (0 = LBS,
-     * 1 = DQS; ufbx's BLENDED_DQ_LINEAR, Maya's Weight Blended); normals mixed the same way, then unit length.
-     * A vertex with b = 0 or 1 gets exactly the LBS or DQS result. */
+     * 1 = DQS; ufbx's BLENDED_DQ_LINEAR, Maya's Weight Blended); unit normals mixed the same way, then unit length.
+     * A run of 64 vertices (by index, from 0) whose factors are all 0, or all 1, is LBS's or DQS's own result at that
+     * method's cost; elsewhere b = 0 or 1 agrees with LBS or DQS to float rounding, and a mixed run costs about
+     * LBS plus DQS. */
     SKL_METHOD_BLEND = 2,
     /* Optimized Centers of Rotation (Le and Hodgins, SIGGRAPH 2016): p' = R(q) (p - c) + sum_j w_j M_j c, with c the
      * vertex's centre from skl_bind_compute_cor and q the normalised blend of the bones' rotation quaternions (each
@@ -180,7 +183,9 @@ SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t metho
  *        area is fine and adds nothing), the bind's rest positions and weights. sigma: the similarity kernel's width,
  *        0 = SKL_COR_SIGMA, else finite in [1e-3, 10]; subdivide: the largest weight difference (max over bones)
  *        along a triangle edge, longer edges are cut so each piece stays below it, 0 = SKL_COR_SUBDIVIDE, else
- *        finite in [0.05, 1].
+ *        finite in [0.05, 1]. The paper's integral, evaluated per bone pair: triangle pieces whose two weights of a
+ *        pair fall in the same 1/32 cell are merged (summed area, area-weighted centroid and mean weights); the
+ *        kernel's exp is a polynomial good to 1e-8 relative.
  * Writes: the bind's centres (replacing earlier ones). A vertex with one bone, or no triangle that shares two of
  *        its bones, keeps its rest position as centre. Runs on ctx's threads; results bitwise identical whatever
  *        the thread count. n_triangles may be 0 (every centre is then the rest position).
