@@ -60,7 +60,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     reader r = {data, size};
     const size_t n = 1 + u8(&r) % 200u, n_bones = 1 + u8(&r) % 9u;
     const uint8_t flags = u8(&r), mode = u8(&r);
-    const int method = (flags & 2) ? SKL_METHOD_DQS : SKL_METHOD_LBS;
+    /* flags bit 5: BLEND (bit 0: per-vertex factors), bit 6: COR (centres from fuzzed triangles) */
+    const int method = (flags & 0x40)   ? SKL_METHOD_COR
+                       : (flags & 0x20) ? SKL_METHOD_BLEND
+                       : (flags & 2)    ? SKL_METHOD_DQS
+                                        : SKL_METHOD_LBS;
     const int with_normals = (flags & 4) != 0, with_rest = (flags & 8) != 0, ctx_i = (flags >> 4) & 1;
 
     float *pos = malloc(3 * n * sizeof(float)), *nrm = malloc(3 * n * sizeof(float));
@@ -69,7 +73,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     float *w = malloc(8 * n * sizeof(float)), *rest = malloc(12 * n_bones * sizeof(float));
     float *mats = malloc(12 * n_bones * sizeof(float));
     float *op = malloc(3 * n * sizeof(float)), *on = malloc(3 * n * sizeof(float));
-    if (!pos || !nrm || !off || !bone || !w || !rest || !mats || !op || !on) abort();
+    float *blend = malloc(n * sizeof(float));
+    uint32_t *tri = malloc(3 * 64 * sizeof(uint32_t));
+    if (!pos || !nrm || !off || !bone || !w || !rest || !mats || !op || !on || !blend || !tri) abort();
 
     for (size_t i = 0; i < 3 * n; i++) pos[i] = f32(&r, (uint8_t)(mode >> 1));
     for (size_t i = 0; i < 3 * n; i++) nrm[i] = f32(&r, (uint8_t)(mode >> 2));
@@ -100,6 +106,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memset(&opt, 0, sizeof opt);
     opt.max_influences = u8(&r) % 6u;
     opt.bone_rest = with_rest ? rest : NULL;
+    if (method == SKL_METHOD_BLEND) {
+        opt.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+        for (size_t v = 0; v < n; v++) blend[v] = (mode & 1) ? f32(&r, mode) : (float)u8(&r) / 255.0f;
+        opt.blend_weights = (flags & 1) ? blend : NULL;
+        opt.blend_factor = (float)u8(&r) / 255.0f;
+    }
     skl_bind *b = NULL;
     int32_t rc = skl_bind_create(n, pos, nrm, off, bone, w, n_bones, &opt, &b);
     if ((rc == SKL_OK) != (b != NULL)) abort();
@@ -107,6 +119,19 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (rc == SKL_OK) {
         memset(op, 0x5A, 3 * n * sizeof(float));
         memset(on, 0x5A, 3 * n * sizeof(float));
+        if (method == SKL_METHOD_COR && (flags & 1) == 0) {
+            /* indices up to n + 1: out of range now and then; repeated corners too */
+            const size_t n_tri = u8(&r) % 64u;
+            for (size_t i = 0; i < 3 * n_tri; i++) tri[i] = u8(&r) % (uint32_t)(n + 2);
+            const int32_t crc = skl_bind_compute_cor(g_ctx[ctx_i], b, n_tri, tri, 0.0f, 0.0f);
+            if ((crc == SKL_OK) != (skl_bind_has_centers(b) == 1)) abort();
+            if (crc == SKL_OK) {
+                if (skl_bind_get_centers(b, op, n) != SKL_OK) abort();
+                for (size_t i = 0; i < 3 * n; i++)
+                    if (!isfinite(op[i])) abort();
+                memset(op, 0x5A, 3 * n * sizeof(float));
+            }
+        }
         rc = skl_deform(g_ctx[ctx_i], b, method, mats, n_bones, op, with_normals ? on : NULL, n);
         count(g_deform_rc, rc);
         if (rc == SKL_OK) {
@@ -131,5 +156,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     free(mats);
     free(op);
     free(on);
+    free(blend);
+    free(tri);
     return 0;
 }
