@@ -185,7 +185,8 @@ SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t metho
  *        along a triangle edge, longer edges are cut so each piece stays below it, 0 = SKL_COR_SUBDIVIDE, else
  *        finite in [0.05, 1]. The paper's integral, evaluated per bone pair: triangle pieces whose two weights of a
  *        pair fall in the same 1/32 cell are merged (summed area, area-weighted centroid and mean weights); the
- *        kernel's exp is a polynomial good to 1e-8 relative.
+ *        kernel's exp is a polynomial good to 1e-8 relative. Only each vertex's 8 strongest influences (of those
+ *        the bind kept) enter the similarity.
  * Writes: the bind's centres (replacing earlier ones). A vertex with one bone, or no triangle that shares two of
  *        its bones, keeps its rest position as centre. Runs on ctx's threads; results bitwise identical whatever
  *        the thread count. n_triangles may be 0 (every centre is then the rest position).

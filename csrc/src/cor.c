@@ -21,6 +21,7 @@
 #define COR_Q 32.0
 /* Most pieces per edge (subdivide >= 0.05 and weights in [0, 1] need at most 21). */
 #define COR_MAX_CUTS 32
+#define COR_MAX_BONES 8
 
 typedef struct sparse {
     uint32_t *off;  /* n_vertices + 1 */
@@ -118,7 +119,9 @@ static void map_free(cor_map *m)
     free(m->acc);
 }
 
-/* Each vertex's kept influences, bone ascending (the layout holds them weight descending); rest vertices none. */
+/* Each vertex's COR_MAX_BONES strongest influences, bone ascending (the layout holds them weight descending); rest
+ * vertices none. The cap bounds the work a triangle makes (pieces x pairs of its bones) on skins with dozens of
+ * influences a vertex; the weakest influences add little to s, which weighs each pair by its weights' product. */
 static int32_t gather_sparse(const skl_bind *b, sparse *s)
 {
     s->off = malloc((b->n_vertices + 1) * sizeof *s->off);
@@ -131,7 +134,7 @@ static int32_t gather_sparse(const skl_bind *b, sparse *s)
         for (size_t i = 0; i < nv; i++) {
             const size_t v = c * SKL_CHUNK + i, first = n;
             s->off[v] = (uint32_t)n;
-            for (size_t j = 0; j < k; j++) {
+            for (size_t j = 0; j < k && n - first < COR_MAX_BONES; j++) {
                 const size_t sl = base + skl_slot(i, j, k);
                 const float w = b->weights[sl];
                 const uint16_t bo = b->bones[sl];
@@ -394,8 +397,8 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
 
     rc = gather_sparse(b, &s);
     if (rc != SKL_OK) goto done;
-    ub = malloc(3 * SKL_MAX_INFLUENCES * sizeof *ub);
-    uw = malloc(9 * SKL_MAX_INFLUENCES * sizeof *uw);
+    ub = malloc(3 * COR_MAX_BONES * sizeof *ub);
+    uw = malloc(9 * COR_MAX_BONES * sizeof *uw);
     if (!ub || !uw) goto oom;
     for (size_t t = 0; t < n_tri; t++)
         if (!add_triangle(&m, b, &s, tri + 3 * t, eps, ub, uw)) goto oom;
