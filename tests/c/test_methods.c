@@ -711,6 +711,25 @@ static void test_cor_scalar_matches_simd(void)
     mesh_free(&m);
 }
 
+/* The precompute's AVX2 build is the same code without FMA contraction: the same centres as the portable one. */
+static void test_cor_centers_same_scalar_and_simd(void)
+{
+    mesh m;
+    make_random(&m, 1500, 12, 4, 300);
+    skl_context *xs = new_ctx(2, SKL_CONTEXT_FORCE_SCALAR), *xa = new_ctx(2, 0);
+    skl_bind *bs = with_centers(&m, xs), *ba = with_centers(&m, xa);
+    float *c1 = malloc(3 * m.n * 4), *c2 = malloc(3 * m.n * 4);
+    CHECK_RC(skl_bind_get_centers(bs, c1, m.n), SKL_OK);
+    CHECK_RC(skl_bind_get_centers(ba, c2, m.n), SKL_OK);
+    CHECK(memcmp(c1, c2, 3 * m.n * 4) == 0);
+    skl_bind_destroy(bs);
+    skl_bind_destroy(ba);
+    skl_context_destroy(xs);
+    skl_context_destroy(xa);
+    free(c1), free(c2);
+    mesh_free(&m);
+}
+
 static void test_cor_errors(void)
 {
     mesh m;
@@ -827,6 +846,7 @@ int main(void)
     RUN(test_cor_centers_one_bone_at_rest);
     RUN(test_cor_threads_bitwise);
     RUN(test_cor_scalar_matches_simd);
+    RUN(test_cor_centers_same_scalar_and_simd);
     RUN(test_cor_errors);
     RUN(test_cor_hostile_triangles);
     printf("%d passed, %d failed\n", g_passed, g_failed);
