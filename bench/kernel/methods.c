@@ -24,10 +24,11 @@
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
-#define N_KINDS 5
+#define N_KINDS 6
 #define KIND_STREAM 4 /* the methods are 0..3 */
+#define KIND_PAINTED 5 /* BLEND with per-vertex factors: 1 where the strongest weight is below 0.5, else 0 */
 
-static const char *const kind_names[N_KINDS] = {"LBS", "DQS", "BLEND", "COR", "stream"};
+static const char *const kind_names[N_KINDS] = {"LBS", "DQS", "BLEND", "COR", "stream", "BLEND painted"};
 
 typedef struct options {
     size_t n_vertices, n_small;
@@ -133,12 +134,13 @@ static uint32_t *tree_triangles(size_t n_vertices, size_t n_bones, size_t *n_out
     return t;
 }
 
-static skl_bind *bind_tree(const bench_mesh *m, int normals, float blend)
+static skl_bind *bind_tree(const bench_mesh *m, int normals, float blend, const float *factors)
 {
     skl_bind_options o;
     memset(&o, 0, sizeof o);
     o.layout = SKL_BIND_OPTIONS_LAYOUT_2;
     o.blend_factor = blend;
+    o.blend_weights = factors;
     skl_bind *b = NULL;
     const int32_t rc = skl_bind_create(m->n_vertices, m->positions, normals ? m->normals : NULL, m->offsets, m->bones,
                                        m->weights, m->n_bones, &o, &b);
@@ -150,7 +152,7 @@ static skl_bind *bind_tree(const bench_mesh *m, int normals, float blend)
 static pre_row time_precompute(const bench_mesh *m, const uint32_t *tri, size_t n_tri, skl_context *ctx,
                                unsigned threads, int runs)
 {
-    skl_bind *b = bind_tree(m, 0, 0.0f);
+    skl_bind *b = bind_tree(m, 0, 0.0f, NULL);
     double t[MAX_RUNS];
     for (int r = 0; r < runs; r++) {
         const double t0 = bench_now();
@@ -164,8 +166,8 @@ static pre_row time_precompute(const bench_mesh *m, const uint32_t *tri, size_t 
     return p;
 }
 
-static row time_kernels(const bench_mesh *m, const skl_bind *b, int normals, skl_context *ctx, unsigned threads,
-                        const float *poses, int runs)
+static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *painted, int normals,
+                        skl_context *ctx, unsigned threads, const float *poses, int runs)
 {
     const size_t n = m->n_vertices;
     const size_t bytes_read = skl_bind_memory_bytes(b) + 12 * sizeof(float) * m->n_bones;
@@ -184,7 +186,8 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, int normals, skl
             if (k == KIND_STREAM) {
                 bench_stream_run(s);
             } else {
-                const int32_t rc = skl_deform(ctx, b, k, mtx, m->n_bones, pos, nrm, n);
+                const int32_t rc = k == KIND_PAINTED ? skl_deform(ctx, painted, SKL_METHOD_BLEND, mtx, m->n_bones, pos, nrm, n)
+                                                     : skl_deform(ctx, b, k, mtx, m->n_bones, pos, nrm, n);
                 if (rc != SKL_OK) die_skl("skl_deform", rc);
             }
             if (r >= 0) t[k][r] = 1e3 * (bench_now() - t0);
@@ -243,19 +246,31 @@ int main(int argc, char **argv)
     float *poses = bench_poses(m.n_bones, N_POSES, m.extent, SEED);
     static row rows[2 * MAX_THREADS];
     int n_rows = 0;
+    float *paint = malloc(m.n_vertices * sizeof(float));
+    size_t n_painted = 0;
+    if (!paint) return 1;
+    for (size_t v = 0; v < m.n_vertices; v++) {
+        float top = 0.0f;
+        for (uint32_t j = m.offsets[v]; j < m.offsets[v + 1]; j++) top = m.weights[j] > top ? m.weights[j] : top;
+        paint[v] = top < 0.5f ? 1.0f : 0.0f;
+        n_painted += top < 0.5f;
+    }
     for (int nr = 0; nr < 2 && !o.precompute_only; nr++) {
-        skl_bind *b = bind_tree(&m, nr, 0.5f);
+        skl_bind *b = bind_tree(&m, nr, 0.5f, NULL), *bp = bind_tree(&m, nr, 0.0f, paint);
         const int32_t rc = skl_bind_compute_cor(ctx[o.n_threads - 1], b, n_tri, tri, 0.0f, 0.0f);
         if (rc != SKL_OK) die_skl("skl_bind_compute_cor", rc);
         for (int ti = 0; ti < o.n_threads; ti++) {
             row *w = &rows[n_rows++];
-            *w = time_kernels(&m, b, nr, ctx[ti], o.threads[ti], poses, o.runs);
-            printf("  %-17s %u thr: LBS %.2f  DQS %.2f  BLEND %.2f (%.2f x DQS)  COR %.2f (%.2f x DQS)  stream %.2f ms\n",
+            *w = time_kernels(&m, b, bp, nr, ctx[ti], o.threads[ti], poses, o.runs);
+            printf("  %-17s %u thr: LBS %.2f  DQS %.2f  BLEND %.2f (%.2f x DQS)  painted %.2f (%.2f)  COR %.2f (%.2f x DQS)"
+                   "  stream %.2f ms\n",
                    nr ? "positions+normals" : "positions", o.threads[ti], w->median_ms[0], w->median_ms[1],
-                   w->median_ms[2], w->median_ms[2] / w->median_ms[1], w->median_ms[3],
-                   w->median_ms[3] / w->median_ms[1], w->median_ms[KIND_STREAM]);
+                   w->median_ms[2], w->median_ms[2] / w->median_ms[1], w->median_ms[KIND_PAINTED],
+                   w->median_ms[KIND_PAINTED] / w->median_ms[1], w->median_ms[3], w->median_ms[3] / w->median_ms[1],
+                   w->median_ms[KIND_STREAM]);
         }
         skl_bind_destroy(b);
+        skl_bind_destroy(bp);
     }
     if (getloadavg(load + 1, 1) != 1) load[1] = -1;
 
@@ -268,16 +283,17 @@ int main(int argc, char **argv)
     fprintf(f, "# Skinlab BLEND and COR benchmark\n\n%s, %ld logical CPUs (1-minute load %.1f at the start, %.1f at the "
                "end). Mesh: %s, %zu vertices, %zu bones, %zu triangles. Poses: rigid, random (up to 90 degrees), "
                "fixed seed. BLEND: factor 0.5 on every vertex (every chunk runs LBS and DQS: the costly case; a chunk "
-               "whose factors are all 0 or all 1 costs LBS or DQS alone). Median of %d rounds after %d warm-up "
-               "rounds, the five cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
+               "whose factors are all 0 or all 1 costs LBS or DQS alone); BLEND painted: factor 1 on the vertices whose "
+               "strongest weight is below 0.5 (%.1f%% of them), 0 elsewhere. Median of %d rounds after %d warm-up "
+               "rounds, the six cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
                "reference moves the bind's bytes; COR reads 12 bytes a vertex more, its centres).\n\n",
             date, sysconf(_SC_NPROCESSORS_ONLN), load[0], load[1], m.description, m.n_vertices, m.n_bones, n_tri,
-            o.runs, WARMUP);
+            100.0 * (double)n_painted / (double)m.n_vertices, o.runs, WARMUP);
     fprintf(f, "| outputs | threads | method | ms | best ms | Mvert/s | of stream | / DQS |\n"
                "|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < n_rows; i++)
-        for (int k = 0; k < KIND_STREAM; k++)
-            fprintf(f, "| %s | %u | %s | %.2f | %.2f | %.0f | %.2f | %.2f |\n",
+        for (int k = 0; k < N_KINDS; k++)
+            if (k != KIND_STREAM) fprintf(f, "| %s | %u | %s | %.2f | %.2f | %.0f | %.2f | %.2f |\n",
                     rows[i].normals ? "positions+normals" : "positions", rows[i].threads, kind_names[k],
                     rows[i].median_ms[k], rows[i].min_ms[k], (double)m.n_vertices / (1e3 * rows[i].median_ms[k]),
                     rows[i].median_ms[KIND_STREAM] / rows[i].median_ms[k], rows[i].median_ms[k] / rows[i].median_ms[1]);
@@ -321,6 +337,7 @@ int main(int argc, char **argv)
     printf("wrote %s\n", path);
 
     free(poses);
+    free(paint);
     free(tri);
     bench_mesh_free(&m);
     for (int i = 0; i < o.n_threads; i++) skl_context_destroy(ctx[i]);
