@@ -73,7 +73,7 @@ def _check_range(scene, frame_start, frame_end):
 def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene=None):
     """Deform obj with Skinlab on every frame of [frame_start, frame_end] (the scene's range by default), write the
     positions to filepath as PC2, and switch obj to a Mesh Cache modifier that plays the file back, with the Skinlab
-    and Armature modifiers turned off. method: 'LBS', 'DQS' or None (the object's setting).
+    and Armature modifiers turned off. method: 'LBS', 'DQS', 'BLEND', 'COR' or None (the object's setting).
 
     Returns the absolute path written. Raises SkinlabError on bad input; the scene's frame is restored and a file
     that was there before is replaced only once the whole range has baked.
@@ -82,8 +82,9 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
         raise SkinlabError("bake needs a mesh object, got %s" % (obj.type if obj is not None else "nothing"))
     if not filepath:
         raise SkinlabError("bake needs a file path")
-    if method not in (None, 'LBS', 'DQS'):
-        raise SkinlabError("unknown method %r: use 'LBS', 'DQS' or None (the object's setting)" % (method,))
+    if method not in (None, 'LBS', 'DQS', 'BLEND', 'COR'):
+        raise SkinlabError("unknown method %r: use 'LBS', 'DQS', 'BLEND', 'COR' or None (the object's setting)"
+                           % (method,))
     live = apply.find_modifier(obj)
     if live is None:
         raise SkinlabError("'%s' has no Skinlab modifier: add Skinlab first (the bake records what Skinlab shows)"
@@ -184,6 +185,8 @@ _METHOD_ITEMS = (
     ("OBJECT", "Object's Setting", "The method set in the object's Skinlab panel"),
     ("LBS", "Linear Blend", "Linear Blend Skinning"),
     ("DQS", "Dual Quaternion", "Dual Quaternion Skinning"),
+    ("BLEND", "Blend LBS/DQS", "The object's Blend Group or Blend Factor mix of the two"),
+    ("COR", "Optimized Centers of Rotation", "Optimized Centers of Rotation"),
 )
 
 
