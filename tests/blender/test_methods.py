@@ -127,6 +127,18 @@ class BlendMethod(unittest.TestCase):
         self.assertLessEqual(self.err(half, mid), 1e-6)
         self.assertGreater(self.err(half, self.own['LBS']), 1e-4)
 
+    def test_painted_group_is_read_again(self):
+        # Painting the blend group (Weight Paint, then back to Object Mode) re-reads the factors.
+        g = group(self.obj, "Mix", lambda i: 0.0)
+        self.obj.skinlab.blend_group = "Mix"
+        skinlab.add(self.obj, method='BLEND')
+        self.assertLessEqual(self.err(evaluated(self.obj), self.own['LBS']), 1e-7)
+        bpy.context.view_layer.objects.active = self.obj
+        bpy.ops.object.mode_set(mode='WEIGHT_PAINT')
+        g.add(list(range(len(self.obj.data.vertices))), 1.0, 'REPLACE')
+        bpy.ops.object.mode_set(mode='OBJECT')
+        self.assertLessEqual(self.err(evaluated(self.obj), self.own['DQS']), 1e-7)
+
     def test_deform_blend_on_an_lbs_object(self):
         # skinlab.deform(method='BLEND') on an object skinned with LBS: the bind takes the blend options then.
         self.obj.skinlab.blend_factor = 1.0
