@@ -153,7 +153,7 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         skl_pose_lbs(ctx->mats, m, n_bones);
         if (bind->pairs && (fn == skl_dqs_avx2 || fn == skl_dqs_n_avx2)) {
             /* unscaled, with the pair table: one pass blends both (its table after DQS's) */
-            skl_pose_cor_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
+            skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
             fn = nrm ? skl_blend_n_avx2 : skl_blend_avx2;
         } else {
             args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);

@@ -148,14 +148,17 @@ typedef struct skl_blend_args {
 void skl_blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
-/* COR and BLEND per pair: the slot bone's dual quaternion signed against the strongest (8), its LBS columns (16). */
-#define SKL_COR_PAIR_FLOATS 24u
+/* BLEND per pair: the slot bone's dual quaternion signed against the strongest (8), its LBS columns (16). */
+#define SKL_BLEND_PAIR_FLOATS 24u
+void skl_pose_blend_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind);
+/* COR per pair: the signed rotation (4), then the LBS matrix's columns packed xyz (12): two 8-float rows. */
+#define SKL_COR_PAIR_FLOATS 16u
 void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind);
 /* kernels_blend_avx2.c (bind->pairs required) */
 void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 /* BLEND, unscaled poses: pure chunks run the LBS or DQS kernel (pair_dqs holds DQS's pair table), mixed ones blend
- * LBS and DQS together from the table skl_pose_cor_pairs wrote at pair_dqs + SKL_DQ_FLOATS * n_pairs. */
+ * LBS and DQS together from the table skl_pose_blend_pairs wrote at pair_dqs + SKL_DQ_FLOATS * n_pairs. */
 void skl_blend_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_blend_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 

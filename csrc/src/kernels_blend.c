@@ -118,16 +118,36 @@ ALWAYS_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
 void skl_cor_scalar(const skl_kernel_args *a, size_t c0, size_t c1) { cor_chunks(a, c0, c1, 0); }
 void skl_cor_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1) { cor_chunks(a, c0, c1, 1); }
 
+/* The pair's sign: the slot bone's rotation against the strongest bone's, the dot in the other kernels' order. */
+static float pair_sign(const float *dqs, const struct skl_bind *bind, size_t p)
+{
+    const float *q0 = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p];
+    const float *D = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p + 1];
+    const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
+    return d < 0.0f ? -1.0f : 1.0f;
+}
+
+void skl_pose_blend_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind)
+{
+    for (size_t p = 0; p < bind->n_pairs; p++) {
+        const size_t bj = bind->pair_bones[2 * p + 1];
+        const float *D = dqs + SKL_DQ_FLOATS * bj, *M = mats + SKL_MAT_FLOATS * bj;
+        const float s = pair_sign(dqs, bind, p);
+        float *o = tab + SKL_BLEND_PAIR_FLOATS * p;
+        for (int e = 0; e < 8; e++) o[e] = s * D[e];
+        for (int e = 0; e < 16; e++) o[8 + e] = M[e];
+    }
+}
+
 void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind)
 {
     for (size_t p = 0; p < bind->n_pairs; p++) {
-        const float *q0 = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p];
         const size_t bj = bind->pair_bones[2 * p + 1];
         const float *D = dqs + SKL_DQ_FLOATS * bj, *M = mats + SKL_MAT_FLOATS * bj;
-        const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
-        const float s = d < 0.0f ? -1.0f : 1.0f;
+        const float s = pair_sign(dqs, bind, p);
         float *o = tab + SKL_COR_PAIR_FLOATS * p;
-        for (int e = 0; e < 8; e++) o[e] = s * D[e];
-        for (int e = 0; e < 16; e++) o[8 + e] = M[e];
+        for (int e = 0; e < 4; e++) o[e] = s * D[e];
+        for (int col = 0; col < 4; col++)
+            for (int r = 0; r < 3; r++) o[4 + 3 * col + r] = M[4 * col + r];
     }
 }

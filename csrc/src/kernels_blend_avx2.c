@@ -1,7 +1,7 @@
 /* kernels_blend_avx2.c - SKL_METHOD_COR and SKL_METHOD_BLEND on AVX2/FMA, 8 vertices a group, one vertex a lane.
- * Per slot and lane one pair-table row (skl_pose_cor_pairs: the signed dual quaternion, the bone's LBS columns) is
- * blended with 3 FMAs, then the rows are transposed to lanes: one pass gives both LBS's matrix and DQS's (or COR's)
- * quaternion. The small load/store/transpose helpers are the same as kernels_avx2.c's (static
+ * Per slot and lane one pair-table row is blended with FMAs (COR: the signed rotation and the packed LBS matrix,
+ * 2 FMAs; BLEND: the signed dual quaternion and the LBS columns, 3), then the rows are transposed to lanes: one pass
+ * gives both LBS's matrix and the blended quaternion. The small load/store/transpose helpers are the same as kernels_avx2.c's (static
  * there, repeated here so each kernel file stands alone). */
 #include "internal.h"
 
@@ -116,21 +116,19 @@ AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             const size_t ng = nv - g < 8 ? nv - g : 8;
             const float *w = wc + g * k;
             const uint16_t *pg = pc + g * k;
-            __m256 R0[8], R1[8], R2[8];
+            __m256 R0[8], R1[8];
             for (size_t l = 0; l < 8; l++) {
-                __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0;
+                __m256 s0 = _mm256_setzero_ps(), s1 = s0;
                 for (size_t j = 0; j < k; j++) {
                     const float *T = tab + SKL_COR_PAIR_FLOATS * pg[8 * j + l];
                     const __m256 wj = _mm256_broadcast_ss(w + 8 * j + l);
                     s0 = _mm256_fmadd_ps(wj, _mm256_load_ps(T), s0);
                     s1 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 8), s1);
-                    s2 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 16), s2);
                 }
-                R0[l] = s0, R1[l] = s1, R2[l] = s2;
+                R0[l] = s0, R1[l] = s1;
             }
-            transpose8(R0); /* q (w x y z) | 0 */
-            transpose8(R1); /* column 0 | column 1 */
-            transpose8(R2); /* column 2 | column 3 (translation) */
+            transpose8(R0); /* q (w x y z), column 0 (x y z), column 1 x */
+            transpose8(R1); /* column 1 (y z), column 2 (x y z), column 3 (x y z) */
             const __m256 W = R0[0], X = R0[1], Y = R0[2], Z = R0[3];
             const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
             const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
@@ -141,9 +139,9 @@ AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             __m256 x = _mm256_sub_ps(px, cx), y = _mm256_sub_ps(py, cy), z = _mm256_sub_ps(pz, cz);
             rotate8(W, X, Y, Z, inv2, &x, &y, &z);
             /* + A c */
-            const __m256 ox = _mm256_fmadd_ps(R1[0], cx, _mm256_fmadd_ps(R1[4], cy, _mm256_fmadd_ps(R2[0], cz, R2[4])));
-            const __m256 oy = _mm256_fmadd_ps(R1[1], cx, _mm256_fmadd_ps(R1[5], cy, _mm256_fmadd_ps(R2[1], cz, R2[5])));
-            const __m256 oz = _mm256_fmadd_ps(R1[2], cx, _mm256_fmadd_ps(R1[6], cy, _mm256_fmadd_ps(R2[2], cz, R2[6])));
+            const __m256 ox = _mm256_fmadd_ps(R0[4], cx, _mm256_fmadd_ps(R0[7], cy, _mm256_fmadd_ps(R1[2], cz, R1[5])));
+            const __m256 oy = _mm256_fmadd_ps(R0[5], cx, _mm256_fmadd_ps(R1[0], cy, _mm256_fmadd_ps(R1[3], cz, R1[6])));
+            const __m256 oz = _mm256_fmadd_ps(R0[6], cx, _mm256_fmadd_ps(R1[1], cy, _mm256_fmadd_ps(R1[4], cz, R1[7])));
             store_soa3(a->out_pos + 3 * v, _mm256_add_ps(x, ox), _mm256_add_ps(y, oy), _mm256_add_ps(z, oz), ng,
                        g + 8 < nv);
             if (with_normals) {
@@ -175,7 +173,7 @@ AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *ta
         for (size_t l = 0; l < 8; l++) {
             __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0;
             for (size_t j = 0; j < k; j++) {
-                const float *T = tab + SKL_COR_PAIR_FLOATS * pg[8 * j + l];
+                const float *T = tab + SKL_BLEND_PAIR_FLOATS * pg[8 * j + l];
                 const __m256 wj = _mm256_broadcast_ss(w + 8 * j + l);
                 s0 = _mm256_fmadd_ps(wj, _mm256_load_ps(T), s0);
                 s1 = _mm256_fmadd_ps(wj, _mm256_load_ps(T + 8), s1);
