@@ -249,6 +249,40 @@ class CorMethod(unittest.TestCase):
         self.assertFalse(st["error"], st["status"])
         self.assertEqual(st["cor_count"], count + 1, "a topology change must recompute the centres")
 
+    def test_triangulation_change_recomputes(self):
+        # Same counts, other triangles: each quad's loops start one vertex later, so its split diagonal flips.
+        # Edit Mode in and out (what a user's edit does) makes the add-on read the triangles again.
+        skinlab.add(self.obj, method='COR')
+        arm_mod.bend(self.rig, 100.0)
+        bpy.context.view_layer.update()
+        evaluated(self.obj)
+        before = skinlab.status(self.obj)
+        from skinlab import methods as sk_methods
+        tris0 = sk_methods.triangles(self.obj.data)
+        me = self.obj.data
+        for p in me.polygons:
+            if p.loop_total != 4:
+                continue
+            idx = list(p.loop_indices)
+            vs = [me.loops[i].vertex_index for i in idx]
+            es = [me.loops[i].edge_index for i in idx]
+            for k, i in enumerate(idx):
+                me.loops[i].vertex_index = vs[(k + 1) % 4]
+                me.loops[i].edge_index = es[(k + 1) % 4]
+        me.update()
+        self.assertNotEqual(sk_methods.triangles(me), tris0, "the triangles must change, or the test proves nothing")
+        bpy.context.view_layer.objects.active = self.obj
+        bpy.ops.object.mode_set(mode='EDIT')
+        bpy.ops.object.mode_set(mode='OBJECT')
+        got = evaluated(self.obj)
+        after = skinlab.status(self.obj)
+        self.assertFalse(after["error"], after["status"])
+        self.assertEqual(after["cor_count"], before["cor_count"] + 1)
+        skinlab.remove(self.obj)
+        skinlab.add(self.obj, method='COR')
+        fresh = evaluated(self.obj)
+        self.assertLessEqual(max(measure.distances(got, fresh)), 1e-6)
+
 
 if __name__ == "__main__":
     common.main()
