@@ -11,7 +11,7 @@ import sys
 import threading
 from array import array
 
-ABI_VERSION = 1  # SKL_ABI_VERSION this binding was written against
+ABI_VERSION = 2  # SKL_ABI_VERSION this binding was written against
 # LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
 METHODS = {"LBS": 0, "DQS": 1, "BLEND": 2, "COR": 3}
 ERR_NO_CENTERS = 14

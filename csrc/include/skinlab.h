@@ -38,7 +38,7 @@ extern "C" {
 #endif
 
 /* Bumped whenever a signature, a struct or a constant below changes meaning. */
-#define SKL_ABI_VERSION 1u
+#define SKL_ABI_VERSION 2u
 
 /* Largest magnitude accepted for any position, normal, weight or matrix entry. */
 #define SKL_MAX_ABS_VALUE 1.0e15f
