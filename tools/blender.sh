@@ -36,7 +36,10 @@ run_one() {
     # Bind the repository (and its build folder) at the same absolute path, so paths mean the same inside.
     local cwd="$PWD"; case "$cwd" in "$REPO"|"$REPO"/*) ;; *) cwd="$REPO" ;; esac
     mkdir -p "$CHROOTS/$name$REPO"
-    "$HERE/blender-chroot.sh" run -b "$REPO:$REPO" "$CHROOTS/$name" /usr/bin/env -C "$cwd" blender "$@"
+    # A private mount namespace: the chroot tool unmounts what it mounted when it ends, and a neighbour's run in the
+    # same chroot must not lose /proc or the repository under it.
+    unshare --mount --propagation private \
+      "$HERE/blender-chroot.sh" run -b "$REPO:$REPO" "$CHROOTS/$name" /usr/bin/env -C "$cwd" blender "$@"
   fi
 }
 

@@ -166,8 +166,9 @@ SKL_API size_t skl_bind_bone_count(const skl_bind *bind);
 SKL_API size_t skl_bind_influence_count(const skl_bind *bind);
 /* 1 if the bind holds rest normals, else 0. */
 SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind);
-/* Bytes the bind owns (its layout), and the bytes one deform reads from it (LBS or DQS: BLEND's per-vertex factors
- * and COR's centres, 4 and 12 bytes a vertex when present, are not counted). */
+/* The bytes one LBS or DQS deform reads from the bind (its kernel layout): what a streaming reference should copy.
+ * Not counted: the bind's second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's
+ * centres (4 and 12 bytes a vertex when present). */
 SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
 
 /* Deforms the bound mesh by one pose.
