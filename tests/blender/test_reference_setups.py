@@ -1,9 +1,13 @@
 """Skinlab against the Armature modifier on rig set-ups found in real files (CesiumMan walking, every fourth frame).
 
-Must match (LBS 1e-5, DQS 1e-4 of the rest diagonal): a bone constraint (Damped Track to an animated empty, which
-turns one bone far from its neighbours, so a vertex's bone quaternions can be more than 90 degrees apart: Blender
-picks each one's sign against the running sum in vertex-group order), an animated armature object with the mesh
-not parented to it, the armature in Rest Position.
+Must match (LBS 1e-5, DQS 1e-4 of the rest diagonal): an animated armature object with the mesh not parented to it,
+the armature in Rest Position, and a bone constraint (Damped Track to an animated empty) for LBS.
+The Damped Track turns one bone far from its neighbours, so a vertex's bone quaternions can be more than 90 degrees
+apart. There the two DQS sign rules part: Blender picks each quaternion's sign against the running sum in
+vertex-group order (so its result depends on that order), Skinlab against the vertex's strongest influence (issue 2:
+order independent). The DQS test checks both rules with a reference written here: Blender's rule must give Blender's
+result, Skinlab must give the strongest-influence rule's result, and Skinlab must match Blender wherever the rules
+pick the same signs.
 Refuse or match (skinlab.add may raise SkinlabError, but must not deform wrongly): the Armature modifier's vertex
 group mask, the inverted mask, bone envelopes for vertices in no group.
 """
@@ -57,7 +61,42 @@ class SetupReference(unittest.TestCase):
             target.keyframe_insert("location", frame=f)
         pb = arm.pose.bones[len(arm.pose.bones) // 2]
         pb.constraints.new('DAMPED_TRACK').target = target
-        self.match(obj, arm, frames, "Damped Track on " + pb.name)
+        self.match(obj, arm, frames, "Damped Track on " + pb.name, methods=('LBS',))
+        self.dqs_sign_rules(obj, arm, frames, "Damped Track on " + pb.name)
+
+    def dqs_sign_rules(self, obj, arm, frames, label):
+        diag = ref.bbox_diagonal(ref.rest_positions(obj))
+        blender = ref.armature_frames(obj, frames, ('DQS',))['DQS']
+        skinlab.add(obj, method='DQS', armature=arm)
+        try:
+            worst = {"blender rule vs Blender": 0.0, "Skinlab vs strongest rule": 0.0,
+                     "Skinlab vs Blender, same signs": 0.0}
+            parted = 0
+            for f, theirs in zip(frames, blender):
+                bpy.context.scene.frame_set(f)
+                ours = skinlab.deform(obj, method='DQS')
+                by_sum, by_strongest, same = dqs_reference(obj, arm)
+                for i in range(len(same)):
+                    j = 3 * i
+                    d = lambda a, b: sum((a[j + k] - b[j + k]) ** 2 for k in range(3)) ** 0.5 / diag
+                    worst["blender rule vs Blender"] = max(worst["blender rule vs Blender"], d(by_sum, theirs))
+                    worst["Skinlab vs strongest rule"] = max(worst["Skinlab vs strongest rule"],
+                                                             d(ours, by_strongest))
+                    if same[i]:
+                        worst["Skinlab vs Blender, same signs"] = max(worst["Skinlab vs Blender, same signs"],
+                                                                      d(ours, theirs))
+                    elif d(by_sum, by_strongest) > ref.TOL['DQS']:
+                        parted += 1
+        finally:
+            skinlab.remove(obj)
+        print("\n  %s DQS: %d vertex-frames where the sign rules part by more than the tolerance; %s" % (
+            label, parted, ", ".join("%s %.3g" % kv for kv in worst.items())))
+        # The set-up must exercise the case, or the test could not tell the rules apart.
+        self.assertGreater(parted, 0)
+        self.assertLessEqual(worst["blender rule vs Blender"], 1e-5)
+        self.assertLessEqual(worst["Skinlab vs strongest rule"], ref.TOL['DQS'])
+        self.assertLessEqual(worst["Skinlab vs Blender, same signs"], ref.TOL['DQS'])
+
 
     def test_animated_armature_object(self):
         obj, arm, frames = load()
@@ -107,6 +146,56 @@ class SetupReference(unittest.TestCase):
         # Envelopes must move some of the ungrouped vertices, or the test could not fail.
         self.assertGreater(ref.max_distance(moved_before, moved_after)[0], 0.0)
         ref.refuse_or_match(self, skinlab, obj, arm, frames, "envelopes for ungrouped vertices")
+
+
+def dqs_reference(obj, arm):
+    """Dual quaternion skinning of OBJ's rest mesh by the current pose, in Python, under both sign rules.
+
+    Returns (running-sum rule in vertex-group order, strongest-influence rule, per vertex whether the two rules
+    chose the same signs), positions mesh-local as flat lists. Rigid bones only (CesiumMan's are)."""
+    from mathutils import Quaternion, Vector
+    to_arm = arm.matrix_world.inverted() @ obj.matrix_world
+    to_mesh = to_arm.inverted()
+    names = {g.index: g.name for g in obj.vertex_groups}
+    dq = {}
+    for pb in arm.pose.bones:
+        if pb.bone.use_deform:
+            m = pb.matrix @ pb.bone.matrix_local.inverted()
+            q = m.to_quaternion()
+            t = m.translation
+            dual = Quaternion((0.0, t.x, t.y, t.z)) @ q
+            dq[pb.name] = (q, Quaternion([0.5 * c for c in dual]))
+    by_sum, by_strongest, same = [], [], []
+    for v in obj.data.vertices:
+        infl = [(dq[names[g.group]], g.weight) for g in v.groups
+                if names.get(g.group) in dq and g.weight > 0.0]
+        p = to_arm @ v.co
+        if sum(w for _, w in infl) <= 1e-4:
+            for out in (by_sum, by_strongest):
+                out.extend(v.co)
+            same.append(True)
+            continue
+        strongest = max(infl, key=lambda x: x[1])[0][0]
+        signs = {}
+        for rule in ("sum", "strongest"):
+            real = Quaternion((0.0, 0.0, 0.0, 0.0))
+            dual = Quaternion((0.0, 0.0, 0.0, 0.0))
+            chosen = []
+            for (q, e), w in infl:
+                against = real if rule == "sum" else strongest
+                s = -1.0 if q.dot(against) < 0.0 else 1.0
+                chosen.append(s)
+                real = Quaternion([a + s * w * b for a, b in zip(real, q)])
+                dual = Quaternion([a + s * w * b for a, b in zip(dual, e)])
+            n = real.magnitude
+            real = Quaternion([c / n for c in real])
+            dual = Quaternion([c / n for c in dual])
+            t = dual @ real.conjugated()
+            moved = real @ p + 2.0 * Vector((t.x, t.y, t.z))
+            (by_sum if rule == "sum" else by_strongest).extend(to_mesh @ moved)
+            signs[rule] = chosen
+        same.append(signs["sum"] == signs["strongest"])
+    return by_sum, by_strongest, same
 
 
 if __name__ == "__main__":
