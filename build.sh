@@ -15,9 +15,13 @@ build() {
 
 run_tests() {
   build
-  tests/c/run.sh                           # unit tests; ASan+UBSan; valgrind; bounded libFuzzer run
-  python3 tests/python/run.py              # the ctypes binding from a plain python3
-  tests/blender/run.sh                     # headless tests on every Blender found (all required in CI)
+  # Every stage runs even when an earlier one failed, so one run shows every failure; the exit code says if any did.
+  local failed=()
+  tests/c/run.sh || failed+=("C")                   # unit tests; ASan+UBSan; valgrind; bounded libFuzzer run
+  python3 tests/python/run.py || failed+=("Python") # the ctypes binding from a plain python3
+  tests/blender/run.sh || failed+=("Blender")       # headless tests on every Blender found (all required in CI)
+  if [ ${#failed[@]} -gt 0 ]; then echo "build.sh test: failed stages: ${failed[*]}" >&2; return 1; fi
+  echo "build.sh test: every stage passed"
 }
 
 case "${1:-build}" in
