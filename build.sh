@@ -8,6 +8,17 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 JOBS="$(nproc 2>/dev/null || echo 2)"
 
+ensure_toolchain() {
+  # The main job must work on a fresh Debian 12: fetch the C toolchain when it is missing (as root).
+  command -v cc >/dev/null 2>&1 && command -v make >/dev/null 2>&1 && return 0
+  if [ "$(id -u)" = 0 ]; then
+    DEBIAN_FRONTEND=noninteractive apt-get update -q
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends build-essential
+  else
+    echo "build.sh: no C compiler or make; run as root, or: sudo apt-get install build-essential" >&2; exit 1
+  fi
+}
+
 build() {
   make -s -C csrc -j"$JOBS" lib            # -> build/lib/libskinlab.so
   tools/package.sh                         # -> build/skinlab/ and build/skinlab-VERSION.zip
@@ -28,6 +39,6 @@ case "${1:-build}" in
   build) build ;;
   test) run_tests ;;
   bench) build; bench/run.sh ;;
-  demo) build; tools/demo.sh ;;
+  demo) ensure_toolchain; build; tools/demo.sh ;;
   *) echo "usage: ./build.sh [build|test|bench|demo]" >&2; exit 2 ;;
 esac
