@@ -141,7 +141,7 @@ def remove(obj):
 
 def deform(obj, depsgraph=None, method=None):
     """The skinned positions of obj for the current frame: array('f') of 3N mesh-local coordinates. Changes nothing
-    in the scene. method: 'LBS' or 'DQS' (default: obj.skinlab.method)."""
+    in the scene. method: 'LBS', 'DQS', 'BLEND' or 'COR' (default: obj.skinlab.method)."""
     obj = _mesh_object(obj)
     method = _method(method or obj.skinlab.method)
     if depsgraph is None:
