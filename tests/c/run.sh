@@ -51,7 +51,7 @@ run_asan() {
 run_valgrind() {
   echo "== C tests (valgrind memcheck)"
   make -s -C csrc -j2 lib test
-  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+  SKINLAB_UNDER_VALGRIND=1 valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
     build/tests/test_skinlab 2>&1 | tee "$OUT/valgrind.log"
   check_summary "$OUT/valgrind.log"
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \

@@ -1304,6 +1304,12 @@ static void *busy_worker(void *p)
 
 static void test_busy_on_concurrent_call(void)
 {
+    /* valgrind runs one thread at a time and its time slices are long, so two calls rarely overlap there: the
+     * plain, scalar and sanitizer runs test this; the valgrind run checks the rest for memory errors. */
+    if (getenv("SKINLAB_UNDER_VALGRIND")) {
+        printf("     (not run under valgrind: it serialises threads; run.sh's plain and ASan runs cover it)\n");
+        return;
+    }
     mesh m;
     make_cylinder(&m, 200, 100, 0.25f, 0.4f);
     skl_bind *b = bind_mesh(&m, NULL);
