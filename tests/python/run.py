@@ -300,7 +300,10 @@ class LibraryLoadTest(unittest.TestCase):
     def _build(self, source):
         cc = shutil.which("cc") or shutil.which("gcc")
         if cc is None:
-            self.skipTest("no C compiler to build a stale library with")
+            # CI installs a compiler: there a missing one is a failure, never a skip.
+            if os.environ.get("CI") == "true":
+                self.fail("no C compiler (cc or gcc) to build a stale library with")
+            self.skipTest("no C compiler (cc or gcc) to build a stale library with")
         src = os.path.join(self.tmp, "stale.c")
         with open(src, "w") as f:
             f.write(source)
