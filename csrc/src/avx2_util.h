@@ -1,0 +1,95 @@
+/* avx2_util.h - the small AVX2/FMA helpers both AVX2 kernel files use: stores of 3 floats and in-register
+ * transposes. Only functions with the target attribute use AVX2, so the library still loads on a CPU without it. */
+#ifndef SKINLAB_AVX2_UTIL_H
+#define SKINLAB_AVX2_UTIL_H
+
+#include <immintrin.h>
+
+#define AVX2        __attribute__((target("avx2,fma")))
+#define AVX2_INLINE static inline __attribute__((always_inline, target("avx2,fma")))
+
+/* xyz of r to o; the full 16-byte store when the 4th float may be clobbered. */
+AVX2_INLINE void store3(float *o, __m128 r, int full) {
+    if (full) {
+        _mm_storeu_ps(o, r);
+    } else {
+        _mm_storel_pi((__m64 *)(void *)o, r);
+        _mm_store_ss(o + 2, _mm_movehl_ps(r, r));
+    }
+}
+
+/* 8x8 transpose: on return r[e] lane l = input r[l] lane e. */
+AVX2_INLINE void transpose8(__m256 r[8]) {
+    __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]), t1 = _mm256_unpackhi_ps(r[0], r[1]);
+    __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]), t3 = _mm256_unpackhi_ps(r[2], r[3]);
+    __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]), t5 = _mm256_unpackhi_ps(r[4], r[5]);
+    __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]), t7 = _mm256_unpackhi_ps(r[6], r[7]);
+    __m256 u0 = _mm256_shuffle_ps(t0, t2, 0x44), u1 = _mm256_shuffle_ps(t0, t2, 0xEE);
+    __m256 u2 = _mm256_shuffle_ps(t1, t3, 0x44), u3 = _mm256_shuffle_ps(t1, t3, 0xEE);
+    __m256 u4 = _mm256_shuffle_ps(t4, t6, 0x44), u5 = _mm256_shuffle_ps(t4, t6, 0xEE);
+    __m256 u6 = _mm256_shuffle_ps(t5, t7, 0x44), u7 = _mm256_shuffle_ps(t5, t7, 0xEE);
+    r[0] = _mm256_permute2f128_ps(u0, u4, 0x20);
+    r[1] = _mm256_permute2f128_ps(u1, u5, 0x20);
+    r[2] = _mm256_permute2f128_ps(u2, u6, 0x20);
+    r[3] = _mm256_permute2f128_ps(u3, u7, 0x20);
+    r[4] = _mm256_permute2f128_ps(u0, u4, 0x31);
+    r[5] = _mm256_permute2f128_ps(u1, u5, 0x31);
+    r[6] = _mm256_permute2f128_ps(u2, u6, 0x31);
+    r[7] = _mm256_permute2f128_ps(u3, u7, 0x31);
+}
+
+/* xyz of 8 consecutive vertices into x, y, z (lane l = vertex l). Reads 4 floats past vertex 7 (the bind pads). */
+AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z) {
+    __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
+    __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 3)), _mm_loadu_ps(p + 15), 1);
+    __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 6)), _mm_loadu_ps(p + 18), 1);
+    __m256 r3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 9)), _mm_loadu_ps(p + 21), 1);
+    __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+    __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+    *x = _mm256_shuffle_ps(t0, t2, 0x44);
+    *y = _mm256_shuffle_ps(t0, t2, 0xEE);
+    *z = _mm256_shuffle_ps(t1, t3, 0x44);
+}
+
+/* The first n (1..8) vertices of x, y, z to o, in vertex order so each 16-byte store's overhang is rewritten by
+ * the next; more: whether the chunk goes on after this group (then vertex 7 may overhang too). */
+AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more) {
+    __m256 t0 = _mm256_unpacklo_ps(x, y), t1 = _mm256_unpackhi_ps(x, y);
+    __m256 t2 = _mm256_unpacklo_ps(z, z), t3 = _mm256_unpackhi_ps(z, z);
+    __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+    __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+    __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+    __m128 v[8] = {_mm256_castps256_ps128(r0),   _mm256_castps256_ps128(r1),   _mm256_castps256_ps128(r2),
+                   _mm256_castps256_ps128(r3),   _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
+                   _mm256_extractf128_ps(r2, 1), _mm256_extractf128_ps(r3, 1)};
+    if (n == 8) {
+        for (int l = 0; l < 7; l++) _mm_storeu_ps(o + 3 * l, v[l]);
+        store3(o + 21, v[7], more);
+    } else {
+        for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
+    }
+}
+
+/* Unit vector or zero, as store_unit in the scalar kernels: scale by the largest component, then normalise (true
+ * division and square root, so a unit rest normal comes back unchanged). */
+AVX2_INLINE __m256 unit_or_zero8(__m256 x, __m256 y, __m256 z, __m256 *oy, __m256 *oz) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7FFFFFFF));
+    const __m256 tiny = _mm256_set1_ps(1e-30f), one = _mm256_set1_ps(1.0f);
+    __m256 m = _mm256_max_ps(_mm256_and_ps(x, abs_mask),
+                             _mm256_max_ps(_mm256_and_ps(y, abs_mask), _mm256_and_ps(z, abs_mask)));
+    __m256 ok = _mm256_cmp_ps(m, tiny, _CMP_GT_OQ);
+    /* s = 2^-e with e the exponent of m: an exact scaling (no division), largest component in [1, 2) */
+    const __m256i e = _mm256_and_si256(_mm256_castps_si256(_mm256_max_ps(m, tiny)), _mm256_set1_epi32(0x7F800000));
+    __m256 s = _mm256_castsi256_ps(_mm256_sub_epi32(_mm256_set1_epi32(254 << 23), e));
+    x = _mm256_mul_ps(x, s);
+    y = _mm256_mul_ps(y, s);
+    z = _mm256_mul_ps(z, s);
+    __m256 l2 = _mm256_fmadd_ps(z, z, _mm256_fmadd_ps(y, y, _mm256_mul_ps(x, x)));
+    __m256 il = _mm256_and_ps(_mm256_div_ps(one, _mm256_sqrt_ps(l2)), ok);
+    *oy = _mm256_mul_ps(y, il);
+    *oz = _mm256_mul_ps(z, il);
+    return _mm256_mul_ps(x, il);
+}
+
+#endif /* SKINLAB_AVX2_UTIL_H */
