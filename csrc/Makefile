@@ -39,22 +39,22 @@ $(LIB): $(OBJ)
 	@mkdir -p $(dir $@)
 	$(CC) -shared -o $@ $(OBJ) $(LIBS) -Wl,-z,defs -Wl,-soname,libskinlab.so
 
-$(BUILD)/tests/test_skinlab: $(TEST_SRC) $(LIB) $(INC)/skinlab.h
+$(BUILD)/tests/test_skinlab: $(TEST_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/skinlab.h
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(TEST_SRC) -o $@ \
 	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
 
-$(BUILD)/tests/test_skinlab_asan: $(TEST_SRC) $(SOURCES) $(HEADERS)
+$(BUILD)/tests/test_skinlab_asan: $(TEST_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(TEST_SRC) $(SOURCES) -o $@ $(LIBS)
 
 # BLEND and COR (tests/c/test_methods.c), built like the two above.
-$(BUILD)/tests/test_methods: $(METHODS_SRC) $(LIB) $(INC)/skinlab.h
+$(BUILD)/tests/test_methods: $(METHODS_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/skinlab.h
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(METHODS_SRC) -o $@ \
 	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
 
-$(BUILD)/tests/test_methods_asan: $(METHODS_SRC) $(SOURCES) $(HEADERS)
+$(BUILD)/tests/test_methods_asan: $(METHODS_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(METHODS_SRC) $(SOURCES) -o $@ $(LIBS)
 

@@ -1,5 +1,5 @@
 /* test_skinlab.c - unit tests of libskinlab through its public ABI only. One behaviour a test. */
-#include "skinlab.h"
+#include "check.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -7,40 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-
-static int g_passed, g_failed, g_current_failed;
-
-#define CHECK(cond)                                                                                                \
-    do {                                                                                                           \
-        if (!(cond)) {                                                                                             \
-            fprintf(stderr, "  %s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);                             \
-            g_current_failed = 1;                                                                                  \
-        }                                                                                                          \
-    } while (0)
-
-#define CHECK_RC(expr, want)                                                                                       \
-    do {                                                                                                           \
-        int32_t rc_ = (expr);                                                                                      \
-        if (rc_ != (want)) {                                                                                       \
-            fprintf(stderr, "  %s:%d: %s returned %d (%s), wanted %d\n", __FILE__, __LINE__, #expr, (int)rc_,     \
-                    skl_result_string(rc_), (int)(want));                                                          \
-            g_current_failed = 1;                                                                                  \
-        }                                                                                                          \
-    } while (0)
-
-static void run_test(const char *name, void (*fn)(void))
-{
-    g_current_failed = 0;
-    fn();
-    if (g_current_failed) {
-        fprintf(stderr, "FAIL %s\n", name);
-        g_failed++;
-    } else {
-        printf("ok   %s\n", name);
-        g_passed++;
-    }
-}
-#define RUN(fn) run_test(#fn, fn)
 
 /* ---------------------------------------------------------------- helpers */
 
