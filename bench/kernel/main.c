@@ -3,9 +3,10 @@
  *   build/bench/bench_kernel [--vertices N] [--runs R] [--threads 1,2] [--skin FILE] [--out DIR]
  *
  * For each mesh (a synthetic tree tube; a real character tiled), each output set (positions; positions+normals),
- * each thread count (one context each) and each SIMD level (default; SKL_CONTEXT_FORCE_SCALAR), the cases of one
- * group (stream, LBS, DQS) are timed round-robin, so drifting machine load hits them alike: warm-up rounds first,
- * then the median of R rounds. Writes OUT/kernel.json and OUT/kernel.md. */
+ * each thread count (one context each) and each SIMD level (default; SKL_CONTEXT_FORCE_AVX2 where the default is
+ * AVX-512; SKL_CONTEXT_FORCE_SCALAR), the cases of one group (stream, LBS, DQS) are timed round-robin, so drifting
+ * machine load hits them alike: warm-up rounds first, then the median of R rounds. Writes OUT/kernel.json and
+ * OUT/kernel.md. */
 #define _DEFAULT_SOURCE /* getloadavg */
 #define _POSIX_C_SOURCE 200809L
 #include "bench.h"
@@ -31,6 +32,8 @@
 
 #define MAX_RUNS 101
 #define MAX_THREADS 8 /* thread counts, not threads */
+#define MAX_LEVELS 3  /* SIMD levels timed: default, forced AVX2 (only where the default is AVX-512), forced scalar */
+#define MAX_CASES (1 + 2 * MAX_LEVELS)
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
@@ -48,8 +51,20 @@ typedef struct options {
 
 enum { KIND_STREAM = -1 }; /* else an skl_method */
 
+/* The SIMD levels timed, decided at run time from the default context: level 0 is the default (flags 0), the
+ * others forced. The stream is timed once a group and belongs to no level. */
+typedef struct level_info {
+    uint32_t flags;
+    const char *name; /* as a column heading: "AVX2", "scalar" */
+    const char *key;  /* in the JSON: "default", "force_avx2", "force_scalar" */
+} level_info;
+
+static level_info g_levels[MAX_LEVELS];
+static int g_n_levels;
+static unsigned g_default_simd; /* skl_context_simd of the default context */
+
 typedef struct result {
-    int mesh, normals, scalar, kind;
+    int mesh, normals, level, kind;
     unsigned threads;
     unsigned simd; /* what the context reported */
     double median_ms, min_ms;
@@ -59,8 +74,9 @@ typedef struct result {
 typedef struct check_row {
     int mesh, method, normals;
     bench_check ref;
-    int threads_identical;    /* 1-thread and all-thread outputs bitwise equal (default and scalar) */
-    double scalar_vs_simd;    /* largest |difference|, positions and normals */
+    int threads_identical;                   /* 1-thread and all-thread outputs bitwise equal, at every level */
+    int level_threads_identical[MAX_LEVELS]; /* the same, per level */
+    double vs_default[MAX_LEVELS];           /* largest |difference| to the default kernels ([0]: 0) */
     double tolerance;
     int pass;
 } check_row;
@@ -232,6 +248,20 @@ static double max_abs_diff(const float *a, const float *b, size_t n)
     return m;
 }
 
+/* A context on exactly `threads` threads, or exit. */
+static skl_context *make_context(unsigned threads, uint32_t flags)
+{
+    skl_context *c = NULL;
+    int32_t rc = skl_context_create(threads, flags, &c);
+    if (rc != SKL_OK)
+        die_skl("skl_context_create", rc);
+    if (skl_context_threads(c) != threads) {
+        fprintf(stderr, "bench: asked for %u threads, the context has %u\n", threads, skl_context_threads(c));
+        exit(1);
+    }
+    return c;
+}
+
 static void deform_or_die(skl_context *ctx, const skl_bind *b, int method, const float *mtx, size_t nb, float *pos,
                           float *nrm, size_t n)
 {
@@ -240,47 +270,51 @@ static void deform_or_die(skl_context *ctx, const skl_bind *b, int method, const
         die_skl("skl_deform", rc);
 }
 
-/* Reference check, thread-count invariance and scalar-vs-SIMD difference for one bind and output set. */
-static void run_checks(int mi_index, const mesh_info *mi, const skl_bind *b, int normals, skl_context *ctx[][2],
-                       int n_ctx, const float *poses)
+/* Reference check, thread-count invariance at every level and each forced level's difference to the default kernels,
+ * for one bind and output set. */
+static void run_checks(int mi_index, const mesh_info *mi, const skl_bind *b, int normals,
+                       skl_context *ctx[][MAX_LEVELS], int n_ctx, const float *poses)
 {
     const bench_mesh *m = &mi->mesh;
     size_t n3 = 3 * m->n_vertices;
-    float *p[2][2], *nr[2][2]; /* [first/last thread count][simd/scalar] */
+    float *p[2][MAX_LEVELS], *nr[2][MAX_LEVELS]; /* [first/last thread count][level] */
     for (int i = 0; i < 2; i++)
-        for (int j = 0; j < 2; j++) {
+        for (int j = 0; j < g_n_levels; j++) {
             p[i][j] = bench_alloc(n3 * sizeof(float));
             nr[i][j] = normals ? bench_alloc(n3 * sizeof(float)) : NULL;
         }
     for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++) {
         for (int i = 0; i < 2; i++)
-            for (int j = 0; j < 2; j++)
+            for (int j = 0; j < g_n_levels; j++)
                 deform_or_die(ctx[i ? n_ctx - 1 : 0][j], b, method, poses, m->n_bones, p[i][j], nr[i][j],
                               m->n_vertices);
         check_row *c = &g_checks[g_n_checks++];
         c->mesh = mi_index, c->method = method, c->normals = normals;
         c->ref = bench_check_deform(m, method, poses, p[1][0], nr[1][0], 4096);
-        c->threads_identical = !memcmp(p[0][0], p[1][0], n3 * sizeof(float)) &&
-                               !memcmp(p[0][1], p[1][1], n3 * sizeof(float)) &&
-                               (!normals || (!memcmp(nr[0][0], nr[1][0], n3 * sizeof(float)) &&
-                                             !memcmp(nr[0][1], nr[1][1], n3 * sizeof(float))));
-        c->scalar_vs_simd = max_abs_diff(p[1][0], p[1][1], n3);
-        if (normals) {
-            double d = max_abs_diff(nr[1][0], nr[1][1], n3);
-            c->scalar_vs_simd = d > c->scalar_vs_simd ? d : c->scalar_vs_simd;
+        c->threads_identical = 1;
+        for (int j = 0; j < g_n_levels; j++) {
+            c->level_threads_identical[j] = !memcmp(p[0][j], p[1][j], n3 * sizeof(float)) &&
+                                            (!normals || !memcmp(nr[0][j], nr[1][j], n3 * sizeof(float)));
+            c->threads_identical = c->threads_identical && c->level_threads_identical[j];
+            c->vs_default[j] = max_abs_diff(p[1][0], p[1][j], n3);
+            if (normals) {
+                double d = max_abs_diff(nr[1][0], nr[1][j], n3);
+                c->vs_default[j] = d > c->vs_default[j] ? d : c->vs_default[j];
+            }
         }
         c->tolerance = 1e-5 * m->extent + 1e-6; /* a few float32 ulps of the mesh's size */
         c->pass = c->ref.checked > 0 && c->ref.max_pos_error <= c->tolerance && c->ref.max_normal_error <= 1e-3 &&
                   c->threads_identical;
     }
     for (int i = 0; i < 2; i++)
-        for (int j = 0; j < 2; j++)
+        for (int j = 0; j < g_n_levels; j++)
             free(p[i][j]), free(nr[i][j]);
 }
 
-/* One group: the stream and the four deform cases on one thread count, timed round-robin. */
-static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int normals, skl_context *ctx[2],
-                      unsigned threads, const float *poses, int runs)
+/* One group: the stream and LBS and DQS at each level on one thread count, timed round-robin. The stream moves the
+ * bytes the default kernels read (skl_bind_memory_bytes), the reference of every level's "of stream". */
+static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int normals,
+                      skl_context *ctx[MAX_LEVELS], unsigned threads, const float *poses, int runs)
 {
     const bench_mesh *m = &mi->mesh;
     size_t n = m->n_vertices;
@@ -292,28 +326,29 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
         fprintf(stderr, "bench: cannot start the stream pool\n");
         exit(1);
     }
-    enum { N_CASES = 5 };
-    const int kinds[N_CASES] = {KIND_STREAM, SKL_METHOD_LBS, SKL_METHOD_DQS, SKL_METHOD_LBS, SKL_METHOD_DQS};
-    const int scalar[N_CASES] = {0, 0, 0, 1, 1};
-    static double t[N_CASES][MAX_RUNS];
+    int kinds[MAX_CASES] = {KIND_STREAM}, level[MAX_CASES] = {0}, n_cases = 1;
+    for (int lv = 0; lv < g_n_levels; lv++)
+        for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++)
+            kinds[n_cases] = method, level[n_cases++] = lv;
+    static double t[MAX_CASES][MAX_RUNS];
     for (int r = -WARMUP; r < runs; r++) {
         const float *mtx = poses + 12 * m->n_bones * (size_t)((r + WARMUP) % N_POSES);
-        for (int c = 0; c < N_CASES; c++) {
+        for (int c = 0; c < n_cases; c++) {
             double t0 = bench_now();
             if (kinds[c] == KIND_STREAM)
                 bench_stream_run(s);
             else
-                deform_or_die(ctx[scalar[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
+                deform_or_die(ctx[level[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
             double dt = 1e3 * (bench_now() - t0);
             if (r >= 0)
                 t[c][r] = dt;
         }
     }
-    for (int c = 0; c < N_CASES; c++) {
+    for (int c = 0; c < n_cases; c++) {
         result *res = &g_results[g_n_results++];
-        res->mesh = mi_index, res->normals = normals, res->scalar = scalar[c], res->kind = kinds[c];
+        res->mesh = mi_index, res->normals = normals, res->level = level[c], res->kind = kinds[c];
         res->threads = threads;
-        res->simd = kinds[c] == KIND_STREAM ? SKL_SIMD_SCALAR : skl_context_simd(ctx[scalar[c]]);
+        res->simd = kinds[c] == KIND_STREAM ? SKL_SIMD_SCALAR : skl_context_simd(ctx[level[c]]);
         res->min_ms = min_of(t[c], runs);
         res->median_ms = median(t[c], runs);
         res->bytes_read = bytes_read, res->bytes_written = bytes_written;
@@ -323,19 +358,23 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
     free(nrm);
 }
 
-static const result *find(int mesh, int normals, unsigned threads, int scalar, int kind)
+/* level: an index into g_levels; ignored for the stream. */
+static const result *find(int mesh, int normals, unsigned threads, int level, int kind)
 {
     for (int i = 0; i < g_n_results; i++) {
         const result *r = &g_results[i];
         if (r->mesh == mesh && r->normals == normals && r->threads == threads && r->kind == kind &&
-            (kind == KIND_STREAM || r->scalar == scalar))
+            (kind == KIND_STREAM || r->level == level))
             return r;
     }
     return NULL;
 }
 
 static const char *outputs_name(int normals) { return normals ? "positions+normals" : "positions"; }
-static const char *simd_name(unsigned simd) { return simd == SKL_SIMD_AVX2 ? "avx2" : "scalar"; }
+static const char *simd_name(unsigned simd)
+{
+    return simd == SKL_SIMD_AVX512 ? "avx512" : simd == SKL_SIMD_AVX2 ? "avx2" : "scalar";
+}
 static const char *kind_name(int kind)
 {
     return kind == KIND_STREAM ? "stream" : kind == SKL_METHOD_LBS ? "LBS" : "DQS";
@@ -404,9 +443,14 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
     fprintf(f, "  \"warmup_rounds\": %d,\n  \"runs\": %d,\n  \"threads\": [", WARMUP, o->runs);
     for (int i = 0; i < o->n_threads; i++)
         fprintf(f, "%s%u", i ? ", " : "", o->threads[i]);
+    fprintf(f, "],\n  \"levels\": [");
+    for (int i = 0; i < g_n_levels; i++)
+        fprintf(f, "%s\"%s\"", i ? ", " : "", g_levels[i].key);
     fprintf(f, "],\n  \"stream_reference\": \"memcpy of min(read, write) bytes plus a read loop over the rest (or a "
                "fill), on a persistent pool of the same thread count; read = skl_bind_memory_bytes + 48 bytes a bone, "
-               "written = 12 (24 with normals) bytes a vertex\",\n  \"meshes\": [\n");
+               "written = 12 (24 with normals) bytes a vertex: the bytes the default kernels read (with AVX-512 the "
+               "shared-bone blocks in place of the slots they replace); the forced levels' fraction_of_stream uses "
+               "the same reference\",\n  \"meshes\": [\n");
     for (int i = 0; i < n_meshes; i++) {
         const mesh_info *mi = &meshes[i];
         fprintf(f, "    {\"name\": \"%s\", \"description\": ", mi->mesh.name);
@@ -423,11 +467,12 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
     for (int i = 0; i < g_n_results; i++) {
         const result *r = &g_results[i];
         const result *st = find(r->mesh, r->normals, r->threads, 0, KIND_STREAM);
-        const result *lbs = find(r->mesh, r->normals, r->threads, r->scalar, SKL_METHOD_LBS);
-        fprintf(f, "    {\"mesh\": \"%s\", \"outputs\": \"%s\", \"kind\": \"%s\", \"threads\": %u, \"simd\": \"%s\", "
-                   "\"median_ms\": %.4f, \"min_ms\": %.4f, \"mverts_per_s\": %.2f, \"bytes_read\": %zu, "
-                   "\"bytes_written\": %zu, \"fraction_of_stream\": %.4f",
+        const result *lbs = find(r->mesh, r->normals, r->threads, r->level, SKL_METHOD_LBS);
+        fprintf(f, "    {\"mesh\": \"%s\", \"outputs\": \"%s\", \"kind\": \"%s\", \"threads\": %u, "
+                   "\"level\": \"%s\", \"simd\": \"%s\", \"median_ms\": %.4f, \"min_ms\": %.4f, "
+                   "\"mverts_per_s\": %.2f, \"bytes_read\": %zu, \"bytes_written\": %zu, \"fraction_of_stream\": %.4f",
                 meshes[r->mesh].mesh.name, outputs_name(r->normals), kind_name(r->kind), r->threads,
+                r->kind == KIND_STREAM ? "none" : g_levels[r->level].key,
                 r->kind == KIND_STREAM ? "memcpy" : simd_name(r->simd), r->median_ms, r->min_ms,
                 (double)meshes[r->mesh].mesh.n_vertices / (1e3 * r->median_ms), r->bytes_read, r->bytes_written,
                 st->median_ms / r->median_ms);
@@ -440,10 +485,16 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
         const check_row *c = &g_checks[i];
         fprintf(f, "    {\"mesh\": \"%s\", \"method\": \"%s\", \"outputs\": \"%s\", \"vertices_checked\": %zu, "
                    "\"max_position_error\": %.3g, \"max_normal_error\": %.3g, \"tolerance\": %.3g, "
-                   "\"threads_bitwise_identical\": %s, \"scalar_vs_simd_max_diff\": %.3g, \"pass\": %s}%s\n",
+                   "\"threads_bitwise_identical\": %s, \"threads_bitwise_identical_by_level\": {",
                 meshes[c->mesh].mesh.name, kind_name(c->method), outputs_name(c->normals), c->ref.checked,
-                c->ref.max_pos_error, c->ref.max_normal_error, c->tolerance, c->threads_identical ? "true" : "false",
-                c->scalar_vs_simd, c->pass ? "true" : "false", i + 1 < g_n_checks ? "," : "");
+                c->ref.max_pos_error, c->ref.max_normal_error, c->tolerance, c->threads_identical ? "true" : "false");
+        for (int lv = 0; lv < g_n_levels; lv++)
+            fprintf(f, "%s\"%s\": %s", lv ? ", " : "", g_levels[lv].key,
+                    c->level_threads_identical[lv] ? "true" : "false");
+        fprintf(f, "}, \"max_diff_vs_default\": {");
+        for (int lv = 1; lv < g_n_levels; lv++)
+            fprintf(f, "%s\"%s\": %.3g", lv > 1 ? ", " : "", g_levels[lv].key, c->vs_default[lv]);
+        fprintf(f, "}, \"pass\": %s}%s\n", c->pass ? "true" : "false", i + 1 < g_n_checks ? "," : "");
     }
     fprintf(f, "  ],\n  \"targets\": [\n");
     for (int i = 0; i < n_targets; i++) {
@@ -473,6 +524,13 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                "\"of stream\" = streaming-reference time / kernel time (1.0 = as fast as plain memcpy of the same "
                "bytes on the same threads).\n",
             o->runs, WARMUP);
+    fprintf(f, "Kernels: the default context's (%s)", simd_name(g_default_simd));
+    for (int lv = 1; lv < g_n_levels; lv++)
+        fprintf(f, ", %s forced (`%s`)", g_levels[lv].name,
+                g_levels[lv].flags == SKL_CONTEXT_FORCE_AVX2 ? "SKL_CONTEXT_FORCE_AVX2" : "SKL_CONTEXT_FORCE_SCALAR");
+    fprintf(f, ". The stream reference moves the bytes the default kernels read (`skl_bind_memory_bytes`: with "
+               "AVX-512 the shared-bone blocks in place of the slots they replace), so the forced rows' \"of "
+               "stream\" use the same reference.\n");
     for (int mi = 0; mi < n_meshes; mi++) {
         const mesh_info *m = &meshes[mi];
         fprintf(f, "\n## %s: %s\n\n%zu vertices, %zu bones, %.2f influences a vertex kept; bind %.1f MB (%.1f MB with "
@@ -482,8 +540,8 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                 (double)m->influences / (double)m->mesh.n_vertices, (double)m->bind_bytes[0] / 1e6,
                 (double)m->bind_bytes[1] / 1e6, m->bind_ms[0], m->bind_ms[1], m->sets.distinct_sets,
                 100.0 * m->sets.same_as_previous, m->sets.shared_bones, m->sets.mean_influences);
-        fprintf(f, "One deform moves, and the stream reference copies: %.1f MB read (bind + matrices) + %.1f MB written "
-                   "(positions); %.1f MB + %.1f MB with normals.\n\n",
+        fprintf(f, "One deform with the default kernels moves, and the stream reference copies: %.1f MB read (bind + "
+                   "matrices) + %.1f MB written (positions); %.1f MB + %.1f MB with normals.\n\n",
                 (double)find(mi, 0, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
                 (double)find(mi, 0, o->threads[0], 0, KIND_STREAM)->bytes_written / 1e6,
                 (double)find(mi, 1, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
@@ -491,11 +549,11 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
         fprintf(f, "| outputs | threads | kernels | LBS ms | LBS Mvert/s | LBS of stream | DQS ms | DQS Mvert/s | "
                    "DQS of stream | DQS/LBS | stream ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (int nr = 0; nr < 2; nr++)
-            for (int sc = 0; sc < 2; sc++)
+            for (int lv = 0; lv < g_n_levels; lv++)
                 for (int ti = 0; ti < o->n_threads; ti++) {
                     unsigned th = o->threads[ti];
-                    const result *l = find(mi, nr, th, sc, SKL_METHOD_LBS), *d = find(mi, nr, th, sc, SKL_METHOD_DQS),
-                                 *s = find(mi, nr, th, sc, KIND_STREAM);
+                    const result *l = find(mi, nr, th, lv, SKL_METHOD_LBS), *d = find(mi, nr, th, lv, SKL_METHOD_DQS),
+                                 *s = find(mi, nr, th, lv, KIND_STREAM);
                     double mv = (double)m->mesh.n_vertices / 1e3;
                     fprintf(f, "| %s | %u | %s | %.2f | %.0f | %.2f | %.2f | %.0f | %.2f | %.2f | %.2f |\n",
                             outputs_name(nr), th, simd_name(l->simd), l->median_ms, mv / l->median_ms,
@@ -508,11 +566,11 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                "stream ms |\n|---|---|---|---|---|---|---|---|---|---|\n", o->runs);
     for (int mi = 0; mi < n_meshes; mi++)
         for (int nr = 0; nr < 2; nr++)
-            for (int sc = 0; sc < 2; sc++)
+            for (int lv = 0; lv < g_n_levels; lv++)
                 for (int ti = 0; ti < o->n_threads; ti++) {
                     unsigned th = o->threads[ti];
-                    const result *l = find(mi, nr, th, sc, SKL_METHOD_LBS), *d = find(mi, nr, th, sc, SKL_METHOD_DQS),
-                                 *s = find(mi, nr, th, sc, KIND_STREAM);
+                    const result *l = find(mi, nr, th, lv, SKL_METHOD_LBS), *d = find(mi, nr, th, lv, SKL_METHOD_DQS),
+                                 *s = find(mi, nr, th, lv, KIND_STREAM);
                     fprintf(f, "| %s | %s | %u | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
                             meshes[mi].mesh.name, outputs_name(nr), th, simd_name(l->simd), l->min_ms,
                             s->min_ms / l->min_ms, d->min_ms, s->min_ms / d->min_ms, d->min_ms / l->min_ms, s->min_ms);
@@ -523,16 +581,30 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
         fprintf(f, "| %s | %s | %s | %u | %.2f | %s |\n", targets[i].name, meshes[targets[i].mesh].mesh.name,
                 outputs_name(targets[i].normals), targets[i].threads, targets[i].value,
                 targets[i].pass ? "PASS" : "FAIL");
-    fprintf(f, "\n## Checks (4096 sampled vertices against a double-precision reference; DQS skips vertices whose "
-               "quaternions straddle hemispheres)\n\n| mesh | method | outputs | checked | max position error | "
-               "tolerance | max normal error | 1 vs all threads bitwise | scalar vs SIMD max diff | result |\n"
-               "|---|---|---|---|---|---|---|---|---|---|\n");
+    fprintf(f, "\n## Checks (4096 sampled vertices of the default kernels' output against a double-precision "
+               "reference; DQS skips vertices whose quaternions straddle hemispheres; 1 vs all threads bitwise at "
+               "every level)\n\n| mesh | method | outputs | checked | max position error | tolerance | max normal "
+               "error | 1 vs all threads bitwise |");
+    for (int lv = 1; lv < g_n_levels; lv++)
+        fprintf(f, " %s vs default max diff |", g_levels[lv].name);
+    fprintf(f, " result |\n|---|---|---|---|---|---|---|---|");
+    for (int lv = 1; lv < g_n_levels; lv++)
+        fprintf(f, "---|");
+    fprintf(f, "---|\n");
     for (int i = 0; i < g_n_checks; i++) {
         const check_row *c = &g_checks[i];
-        fprintf(f, "| %s | %s | %s | %zu | %.2g | %.2g | %.2g | %s | %.2g | %s |\n", meshes[c->mesh].mesh.name,
-                kind_name(c->method), outputs_name(c->normals), c->ref.checked, c->ref.max_pos_error, c->tolerance,
-                c->ref.max_normal_error, c->threads_identical ? "yes" : "NO", c->scalar_vs_simd,
-                c->pass ? "PASS" : "FAIL");
+        fprintf(f, "| %s | %s | %s | %zu | %.2g | %.2g | %.2g | ", meshes[c->mesh].mesh.name, kind_name(c->method),
+                outputs_name(c->normals), c->ref.checked, c->ref.max_pos_error, c->tolerance, c->ref.max_normal_error);
+        if (c->threads_identical)
+            fprintf(f, "yes");
+        else
+            for (int lv = 0, n = 0; lv < g_n_levels; lv++)
+                if (!c->level_threads_identical[lv])
+                    fprintf(f, "%s%s", n++ ? ", " : "NO: ", g_levels[lv].name);
+        fprintf(f, " |");
+        for (int lv = 1; lv < g_n_levels; lv++)
+            fprintf(f, " %.2g |", c->vs_default[lv]);
+        fprintf(f, " %s |\n", c->pass ? "PASS" : "FAIL");
     }
     fclose(f);
 }
@@ -552,23 +624,26 @@ int main(int argc, char **argv)
     time_t now = time(NULL);
     strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", gmtime(&now));
 
-    skl_context *ctx[MAX_THREADS][2];
-    for (int i = 0; i < o.n_threads; i++)
-        for (int sc = 0; sc < 2; sc++) {
-            int32_t rc = skl_context_create(o.threads[i], sc ? SKL_CONTEXT_FORCE_SCALAR : 0u, &ctx[i][sc]);
-            if (rc != SKL_OK)
-                die_skl("skl_context_create", rc);
-            if (skl_context_threads(ctx[i][sc]) != o.threads[i]) {
-                fprintf(stderr, "bench: asked for %u threads, the context has %u\n", o.threads[i],
-                        skl_context_threads(ctx[i][sc]));
-                return 1;
-            }
-        }
+    /* The levels: the default, forced AVX2 only where it differs from the default (AVX-512), forced scalar. */
+    skl_context *ctx[MAX_THREADS][MAX_LEVELS];
+    ctx[0][0] = make_context(o.threads[0], 0u);
     unsigned lib_simd = skl_context_simd(ctx[0][0]);
+    g_default_simd = lib_simd;
+    g_levels[g_n_levels++] = (level_info){0u, "default", "default"};
+    if (lib_simd == SKL_SIMD_AVX512)
+        g_levels[g_n_levels++] = (level_info){SKL_CONTEXT_FORCE_AVX2, "AVX2", "force_avx2"};
+    g_levels[g_n_levels++] = (level_info){SKL_CONTEXT_FORCE_SCALAR, "scalar", "force_scalar"};
+    for (int i = 0; i < o.n_threads; i++)
+        for (int lv = 0; lv < g_n_levels; lv++)
+            if (i || lv)
+                ctx[i][lv] = make_context(o.threads[i], g_levels[lv].flags);
     printf("kernel benchmark: %s (%s), threads", cpu, flags);
     for (int i = 0; i < o.n_threads; i++)
         printf(" %u", o.threads[i]);
-    printf(", default kernels %s, %d runs\n", simd_name(lib_simd), o.runs);
+    printf(", default kernels %s, levels", simd_name(lib_simd));
+    for (int lv = 0; lv < g_n_levels; lv++)
+        printf("%s %s (%s)", lv ? "," : "", g_levels[lv].name, simd_name(skl_context_simd(ctx[0][lv])));
+    printf(", %d runs\n", o.runs);
 
     static mesh_info meshes[2];
     int n_meshes = 0;
@@ -623,7 +698,8 @@ int main(int argc, char **argv)
     for (int i = 0; i < g_n_checks; i++)
         failed_checks += !g_checks[i].pass;
     for (int i = 0; i < o.n_threads; i++)
-        skl_context_destroy(ctx[i][0]), skl_context_destroy(ctx[i][1]);
+        for (int lv = 0; lv < g_n_levels; lv++)
+            skl_context_destroy(ctx[i][lv]);
     for (int mi = 0; mi < n_meshes; mi++)
         bench_mesh_free(&meshes[mi].mesh);
     if (failed_checks) {

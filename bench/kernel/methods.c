@@ -217,7 +217,9 @@ int main(int argc, char **argv)
     }
     printf("methods benchmark: threads");
     for (int i = 0; i < o.n_threads; i++) printf(" %u", o.threads[i]);
-    printf(", kernels %s, %d runs\n", skl_context_simd(ctx[0]) == SKL_SIMD_AVX2 ? "avx2" : "scalar", o.runs);
+    printf(", kernels %s, %d runs\n", skl_context_simd(ctx[0]) == SKL_SIMD_AVX512 ? "avx512"
+           : skl_context_simd(ctx[0]) == SKL_SIMD_AVX2                          ? "avx2"
+                                                                                  : "scalar", o.runs);
 
     /* precompute: the small tree, then the large one */
     static pre_row pre[2 * MAX_THREADS];

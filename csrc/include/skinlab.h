@@ -86,11 +86,13 @@ typedef enum skl_method {
 } skl_method;
 
 /* Context flags. */
-#define SKL_CONTEXT_FORCE_SCALAR 1u /* never use the AVX2/FMA kernels (tests, benchmarks) */
+#define SKL_CONTEXT_FORCE_SCALAR 1u /* never use the AVX2/FMA or AVX-512 kernels (tests, benchmarks) */
+#define SKL_CONTEXT_FORCE_AVX2 2u   /* no AVX-512 kernels (tests, benchmarks); scalar on a CPU without AVX2 */
 
 /* SIMD levels reported by skl_context_simd(). */
 #define SKL_SIMD_SCALAR 0u
 #define SKL_SIMD_AVX2 1u
+#define SKL_SIMD_AVX512 2u /* AVX-512 LBS and DQS on shared-bone blocks; the other methods use the AVX2 kernels */
 
 typedef struct skl_context skl_context;
 typedef struct skl_bind skl_bind;
@@ -133,7 +135,8 @@ SKL_API uint32_t skl_abi_version(void);
 SKL_API const char *skl_result_string(int32_t code);
 
 /* Creates a context with a persistent worker pool of n_threads threads (0 = one a core; capped at 256).
- * flags: 0 or SKL_CONTEXT_FORCE_SCALAR. Writes the new context to *out_ctx (set to NULL on error). */
+ * flags: 0, SKL_CONTEXT_FORCE_SCALAR or SKL_CONTEXT_FORCE_AVX2 (others: SKL_ERR_OPTIONS). The environment variable
+ * SKINLAB_SIMD=scalar or =avx2 caps the level the same way. Writes the new context to *out_ctx (NULL on error). */
 SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx);
 
 /* Stops the workers and frees the context. NULL is a no-op. Must not run while a call on ctx is in progress. */
@@ -142,7 +145,8 @@ SKL_API void skl_context_destroy(skl_context *ctx);
 /* Returns the number of threads the context computes with (>= 1), or 0 for a NULL context. */
 SKL_API uint32_t skl_context_threads(const skl_context *ctx);
 
-/* Returns the SIMD level the context's kernels use (SKL_SIMD_SCALAR or SKL_SIMD_AVX2), chosen at run time. */
+/* Returns the SIMD level the context's kernels use (SKL_SIMD_SCALAR, SKL_SIMD_AVX2 or SKL_SIMD_AVX512), chosen at
+ * run time from the CPU, the flags and SKINLAB_SIMD. */
 SKL_API uint32_t skl_context_simd(const skl_context *ctx);
 
 /* Validates the skin and builds the kernels' layout.
@@ -166,8 +170,9 @@ SKL_API size_t skl_bind_bone_count(const skl_bind *bind);
 SKL_API size_t skl_bind_influence_count(const skl_bind *bind);
 /* 1 if the bind holds rest normals, else 0. */
 SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind);
-/* The bytes one LBS or DQS deform reads from the bind (its kernel layout): what a streaming reference should copy.
- * Not counted: the bind's second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's
+/* The bytes one LBS or DQS deform on the default kernels reads from the bind (its kernel layout): what a streaming
+ * reference should copy. On a CPU with AVX-512 (unless SKINLAB_SIMD=avx2 or =scalar when the bind was made) the bind
+ * also holds shared-bone blocks, read in place of the slot layout of the chunks they cover. Not counted: the bind's second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's
  * centres (4 and 12 bytes a vertex when present). */
 SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
 

@@ -165,6 +165,7 @@ static void bind_free(skl_bind *b)
     free(b->rest);
     free(b->rest_inv);
     skl_bind_free_methods(b);
+    skl_blocks_free(b);
     free(b);
 }
 
@@ -381,6 +382,8 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     free(count);
     free(kept);
     rc = build_pairs(b);
+    size_t slot_bytes_saved = 0, block_bytes = 0;
+    if (rc == SKL_OK) rc = skl_blocks_build(b, &slot_bytes_saved, &block_bytes);
     if (rc == SKL_OK) rc = skl_blend_store(b, options);
     if (rc != SKL_OK) {
         bind_free(b);
@@ -404,9 +407,10 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     size_t vec_bytes = n_vec * sizeof(float);
     /* What one deform reads: rest vectors, weights, one index array (LBS reads the bones, DQS the pairs, both
      * 2 bytes a slot), the chunk table. The bind also keeps the other index array, the pair list and the rest
-     * matrices (per bone, read once a call), which are left out so a streaming estimate is not flattered. */
-    b->memory_bytes = vec_bytes * (rest_normals ? 2u : 1u) + slots * (sizeof(float) + sizeof(uint16_t)) +
-                      b->n_chunks * (1u + sizeof(size_t));
+     * matrices (per bone, read once a call), which are left out so a streaming estimate is not flattered. Chunks
+     * with shared-bone blocks are counted by the blocks the AVX-512 kernels read instead of their slots. */
+    b->memory_bytes = vec_bytes * (rest_normals ? 2u : 1u) + slots * (sizeof(float) + sizeof(uint16_t)) -
+                      slot_bytes_saved + block_bytes + b->n_chunks * (1u + sizeof(size_t));
     *out_bind = b;
     return SKL_OK;
 }

@@ -18,14 +18,16 @@ static uint32_t detect_simd(uint32_t flags)
     if (flags & SKL_CONTEXT_FORCE_SCALAR) return SKL_SIMD_SCALAR;
     const char *env = getenv("SKINLAB_SIMD");
     if (env && strcmp(env, "scalar") == 0) return SKL_SIMD_SCALAR;
-    return skl_cpu_has_avx2() ? SKL_SIMD_AVX2 : SKL_SIMD_SCALAR;
+    if (!skl_cpu_has_avx2()) return SKL_SIMD_SCALAR;
+    if ((flags & SKL_CONTEXT_FORCE_AVX2) || (env && strcmp(env, "avx2") == 0)) return SKL_SIMD_AVX2;
+    return skl_cpu_has_avx512() ? SKL_SIMD_AVX512 : SKL_SIMD_AVX2;
 }
 
 SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx)
 {
     if (!out_ctx) return SKL_ERR_NULL_ARGUMENT;
     *out_ctx = NULL;
-    if (flags & ~SKL_CONTEXT_FORCE_SCALAR) return SKL_ERR_OPTIONS;
+    if (flags & ~(SKL_CONTEXT_FORCE_SCALAR | SKL_CONTEXT_FORCE_AVX2)) return SKL_ERR_OPTIONS;
     if (n_threads == 0) {
         long n = sysconf(_SC_NPROCESSORS_ONLN);
         n_threads = n > 0 ? (uint32_t)(n < (long)MAX_THREADS ? n : (long)MAX_THREADS) : 1u;
@@ -115,8 +117,12 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     int32_t rc = skl_validate_matrices(m, n_bones);
     if (rc != SKL_OK) return rc;
 
-    const int avx2 = ctx->simd == SKL_SIMD_AVX2;
+    const int avx2 = ctx->simd >= SKL_SIMD_AVX2;
+    /* AVX-512 where the bind built shared-bone blocks (it does on a CPU with AVX-512) */
+    const int avx512 = ctx->simd == SKL_SIMD_AVX512 && bind->chunk_block != NULL;
     const int nrm = out_nrm != NULL;
+    const skl_kernel_fn lbs_fast = avx512 ? (nrm ? skl_lbs_n_avx512 : skl_lbs_avx512)
+                                          : (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2);
     skl_kernel_fn fn;
     if (method == SKL_METHOD_COR) {
         /* the bones' matrices for LBS(c), their rotations (DQS's real parts) for R(q) */
@@ -132,7 +138,7 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         }
     } else if (method == SKL_METHOD_LBS) {
         skl_pose_lbs(ctx->mats, m, n_bones);
-        fn = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
+        fn = avx2 ? lbs_fast : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
     } else {
         int scaled = 0;
         rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
@@ -140,6 +146,8 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         if (scaled)
             fn = avx2 ? (nrm ? skl_dqs_scaled_n_avx2 : skl_dqs_scaled_avx2)
                       : (nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar);
+        else if (avx512)
+            fn = nrm ? skl_dqs_n_avx512 : skl_dqs_avx512;
         else
             fn = avx2 ? (nrm ? skl_dqs_n_avx2 : skl_dqs_avx2) : (nrm ? skl_dqs_n_scalar : skl_dqs_scalar);
         if (avx2 && bind->pairs) {
@@ -151,9 +159,14 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     if (method == SKL_METHOD_BLEND) {
         /* fn is DQS's kernel (tables filled above); LBS's tables are per bone, cheap */
         skl_pose_lbs(ctx->mats, m, n_bones);
-        if (bind->pairs && (fn == skl_dqs_avx2 || fn == skl_dqs_n_avx2)) {
-            /* unscaled, with the pair table: one pass blends both (its table after DQS's) */
+        const int unscaled_fast = fn == skl_dqs_avx2 || fn == skl_dqs_n_avx2 || fn == skl_dqs_avx512 ||
+                                  fn == skl_dqs_n_avx512;
+        if (bind->pairs && unscaled_fast) {
+            /* unscaled, with the pair table: one pass blends both (its table after DQS's); pure chunks run the
+             * fastest LBS and DQS kernels */
             skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
+            args.lbs = lbs_fast;
+            args.dqs = fn;
             fn = nrm ? skl_blend_n_avx2 : skl_blend_avx2;
         } else {
             args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);

@@ -12,8 +12,11 @@
 /* Vertices a layout chunk holds; a chunk is padded to its largest influence count, and it is also the unit of work
  * the threads share, so a vertex is computed by the same code whatever thread runs it. */
 #define SKL_CHUNK 64u
-/* Chunks one worker takes at a time (fewer atomic operations, still fine-grained load balancing). */
-#define SKL_CHUNKS_PER_TASK 8u
+/* Work sharing (pool.c): below SKL_MIN_PARALLEL_CHUNKS chunks the calling thread does all; otherwise each thread
+ * takes about SKL_TASKS_PER_THREAD ranges of consecutive chunks (at least SKL_MIN_TASK_CHUNKS each). */
+#define SKL_MIN_PARALLEL_CHUNKS 32u
+#define SKL_TASKS_PER_THREAD 4u
+#define SKL_MIN_TASK_CHUNKS 8u
 /* Floats one bone takes in the expanded per-call tables (4 columns x 4 floats, or a padded dual quaternion). */
 #define SKL_MAT_FLOATS 16u
 /* Most distinct (strongest bone, bone) pairs a bind keeps a sign table for (uint16 indices). */
@@ -57,7 +60,30 @@ struct skl_bind {
     /* SKL_METHOD_COR (cor.c): centres of rotation, laid out as rest_pos (padded), or NULL before
      * skl_bind_compute_cor. */
     float *cor_centers;
+    /* Shared-bone blocks (blocks.c) for the AVX-512 LBS and DQS kernels, or all NULL. A block is 16 consecutive
+     * vertices of a chunk, one a lane; its entries are the union of their bones, ascending, each with 16 weights
+     * (0 for a lane without that bone), so one bone's matrix is loaded once for 16 vertices. Chunks whose vertices
+     * share too few bones keep to the slot layout (chunk_block[c] == SKL_NO_BLOCK). */
+    uint32_t *chunk_block; /* n_chunks: index of the chunk's first block, or SKL_NO_BLOCK */
+    struct skl_block *blocks;
+    struct skl_block_entry *entries;
+    float *entry_w;        /* 16 a entry, 64-byte aligned */
+    size_t n_blocks, n_entries;
 };
+
+#define SKL_BLOCK 16u
+#define SKL_NO_BLOCK UINT32_MAX
+typedef struct skl_block {
+    uint32_t first;     /* first entry */
+    uint16_t n;         /* entries */
+    uint16_t uniform;   /* 1: every lane has the same strongest bone and the bind has pairs: entries' pair is set */
+} skl_block;
+typedef struct skl_block_entry {
+    uint16_t bone;
+    uint16_t pair;      /* uniform blocks: the pair (strongest, bone), for its pre-signed dual quaternion */
+    uint16_t strong;    /* lanes (bit l) whose strongest bone this is */
+    uint16_t pad;
+} skl_block_entry;
 
 /* What one kernel call needs; the per-bone tables live in the context, computed for this pose. */
 typedef struct skl_kernel_args {
@@ -88,6 +114,7 @@ typedef struct skl_pool {
     skl_kernel_fn fn;
     const skl_kernel_args *args;
     size_t n_chunks;
+    size_t task; /* chunks a range */
     atomic_size_t next_chunk;
 } skl_pool;
 
@@ -135,6 +162,18 @@ void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 
+/* blocks.c: builds the blocks from the slot layout (after the pairs) when the CPU has AVX-512, unless SKINLAB_SIMD
+ * says otherwise; returns the bytes a deform reads from them in place of the slots they stand for. */
+int32_t skl_blocks_build(struct skl_bind *b, size_t *slot_bytes_saved, size_t *block_bytes);
+void skl_blocks_free(struct skl_bind *b);
+
+/* kernels_avx512.c (called when the CPU has AVX-512F/DQ/VL/BW; chunks without blocks go to the AVX2 kernels) */
+int skl_cpu_has_avx512(void);
+void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+
 /* blend.c: SKL_METHOD_BLEND's bind options (validated before anything is allocated) and their layout. */
 int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices);
 int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o);
@@ -157,8 +196,9 @@ void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const s
 /* kernels_blend_avx2.c (bind->pairs required) */
 void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
-/* BLEND, unscaled poses: pure chunks run the LBS or DQS kernel (pair_dqs holds DQS's pair table), mixed ones blend
- * LBS and DQS together from the table skl_pose_blend_pairs wrote at pair_dqs + SKL_DQ_FLOATS * n_pairs. */
+/* BLEND, unscaled poses (a is a skl_blend_args): pure chunks run its lbs or dqs kernel (pair_dqs holds DQS's pair
+ * table), mixed ones blend LBS and DQS together from the table skl_pose_blend_pairs wrote at
+ * pair_dqs + SKL_DQ_FLOATS * n_pairs. */
 void skl_blend_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_blend_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 

@@ -158,13 +158,15 @@ AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *ta
     }
 }
 
+/* a is a skl_blend_args: pure chunks go to its lbs and dqs kernels (AVX2 or AVX-512, as the context chose). */
 AVX2_INLINE void blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
+    const skl_blend_args *ba = (const skl_blend_args *)(const void *)a;
     const float *tab = a->pair_dqs + SKL_DQ_FLOATS * b->n_pairs;
     for (size_t c = c0; c < c1; c++) {
         const uint8_t cls = b->blend_chunk[c];
-        if (cls == 0) (with_normals ? skl_lbs_n_avx2 : skl_lbs_avx2)(a, c, c + 1);
-        else if (cls == 1) (with_normals ? skl_dqs_n_avx2 : skl_dqs_avx2)(a, c, c + 1);
+        if (cls == 0) ba->lbs(a, c, c + 1);
+        else if (cls == 1) ba->dqs(a, c, c + 1);
         else blend_mixed(a, c, tab, with_normals);
     }
 }

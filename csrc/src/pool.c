@@ -8,11 +8,11 @@
 /* Takes chunk ranges until none are left. */
 static void drain(skl_pool *pool)
 {
-    const size_t n = pool->n_chunks;
+    const size_t n = pool->n_chunks, task = pool->task;
     for (;;) {
-        size_t c0 = atomic_fetch_add_explicit(&pool->next_chunk, SKL_CHUNKS_PER_TASK, memory_order_relaxed);
+        size_t c0 = atomic_fetch_add_explicit(&pool->next_chunk, task, memory_order_relaxed);
         if (c0 >= n) break;
-        size_t c1 = c0 + SKL_CHUNKS_PER_TASK < n ? c0 + SKL_CHUNKS_PER_TASK : n;
+        size_t c1 = c0 + task < n ? c0 + task : n;
         pool->fn(pool->args, c0, c1);
     }
 }
@@ -93,10 +93,15 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
 {
     /* Too little work to be worth waking anyone (a wake-up costs about as much as 2k vertices): the calling
      * thread does it all, with the same per-vertex code. */
-    if (pool->n_workers == 0 || n_chunks < 4 * SKL_CHUNKS_PER_TASK) {
+    if (pool->n_workers == 0 || n_chunks < SKL_MIN_PARALLEL_CHUNKS) {
         fn(args, 0, n_chunks);
         return;
     }
+    /* Long contiguous ranges: a thread streaming its own stretch of memory keeps the prefetchers and DRAM pages
+     * busy, where interleaved short tasks measured up to 2x slower once the kernels were memory-bound. A few
+     * ranges a thread are left for load balancing. */
+    size_t task = n_chunks / ((size_t)SKL_TASKS_PER_THREAD * pool->n_threads);
+    pool->task = task > SKL_MIN_TASK_CHUNKS ? task : SKL_MIN_TASK_CHUNKS;
     pthread_mutex_lock(&pool->mutex);
     pool->fn = fn;
     pool->args = args;

@@ -23,16 +23,23 @@ run_plain() {
   make -s -C csrc -j2 lib test
   build/tests/test_skinlab 2>&1 | tee "$OUT/plain.log"
   check_summary "$OUT/plain.log"
-  echo "== C tests (plain, SKINLAB_SIMD=scalar: every context on the portable kernels)"
-  SKINLAB_SIMD=scalar build/tests/test_skinlab > "$OUT/plain-scalar.log" 2>&1 || { cat "$OUT/plain-scalar.log"; return 1; }
-  check_summary "$OUT/plain-scalar.log"
-  tail -n 1 "$OUT/plain-scalar.log"
-  echo "== C tests of BLEND and COR (plain, then SKINLAB_SIMD=scalar)"
+  # Each lower SIMD level on its own: the default contexts take AVX-512 where the CPU has it, so the AVX2 kernels
+  # (and binds without shared-bone blocks) get a whole run too; scalar puts every context on the portable kernels.
+  local level
+  for level in avx2 scalar; do
+    echo "== C tests (plain, SKINLAB_SIMD=$level)"
+    SKINLAB_SIMD=$level build/tests/test_skinlab > "$OUT/plain-$level.log" 2>&1 || { cat "$OUT/plain-$level.log"; return 1; }
+    check_summary "$OUT/plain-$level.log"
+    tail -n 1 "$OUT/plain-$level.log"
+  done
+  echo "== C tests of BLEND and COR (plain, then SKINLAB_SIMD=avx2 and scalar)"
   build/tests/test_methods 2>&1 | tee "$OUT/methods.log"
   check_summary "$OUT/methods.log"
-  SKINLAB_SIMD=scalar build/tests/test_methods > "$OUT/methods-scalar.log" 2>&1 || { cat "$OUT/methods-scalar.log"; return 1; }
-  check_summary "$OUT/methods-scalar.log"
-  tail -n 1 "$OUT/methods-scalar.log"
+  for level in avx2 scalar; do
+    SKINLAB_SIMD=$level build/tests/test_methods > "$OUT/methods-$level.log" 2>&1 || { cat "$OUT/methods-$level.log"; return 1; }
+    check_summary "$OUT/methods-$level.log"
+    tail -n 1 "$OUT/methods-$level.log"
+  done
 }
 
 run_asan() {
