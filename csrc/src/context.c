@@ -167,7 +167,7 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
             skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
             args.lbs = lbs_fast;
             args.dqs = fn;
-            fn = nrm ? skl_blend_n_avx2 : skl_blend_avx2;
+            fn = avx512 ? (nrm ? skl_blend_n_avx512 : skl_blend_avx512) : (nrm ? skl_blend_n_avx2 : skl_blend_avx2);
         } else {
             args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
             args.dqs = fn;

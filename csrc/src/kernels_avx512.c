@@ -1,8 +1,9 @@
-/* kernels_avx512.c - AVX-512 LBS and DQS on shared-bone blocks (blocks.c): 16 vertices a block, one a lane. Each
- * entry (a bone of the block) costs one 16-wide FMA for each of the 12 matrix entries (LBS) or 8 dual-quaternion
+/* kernels_avx512.c - AVX-512 LBS, DQS and BLEND on shared-bone blocks (blocks.c): 16 vertices a block, one a lane.
+ * Each entry (a bone of the block) costs one 16-wide FMA for each of the 12 matrix entries (LBS) or 8 dual-quaternion
  * floats (DQS), with the bone's value broadcast straight from the per-call table; then the whole block is
  * transformed as structure of arrays. Chunks the bind left in the slot layout go to the AVX2 kernels, so this file
- * only adds a faster path. As in kernels_avx2.c only these functions carry the target attribute. */
+ * only adds a faster path. As in kernels_avx2.c only these functions carry the target attribute. Fixed-count loops
+ * are unrolled by pragma: GCC -O2 otherwise keeps the accumulator arrays on the stack (measured 4x slower). */
 #include "internal.h"
 
 #include <immintrin.h>
@@ -93,152 +94,211 @@ AVX512_INLINE __m512 unit_or_zero16(__m512 x, __m512 y, __m512 z, __m512 *oy, __
     return _mm512_mul_ps(x, il);
 }
 
-#define BCAST(p) _mm512_set1_ps(p)
+/* One block's weights, entries and vertex range. */
+typedef struct block_ref {
+    const skl_block *B;
+    const skl_block_entry *E;
+    const float *W; /* 16 a entry */
+    size_t v;       /* first vertex */
+    size_t n;       /* lanes in use (1..16) */
+} block_ref;
 
-AVX512_INLINE void lbs_blocks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
+/* LBS: the blended 3x4 matrix of each lane. m[0..2] column 0 xyz, m[3..5] column 1, m[6..8] column 2, m[9..11]
+ * translation. One FMA an entry and matrix value, the value broadcast from the per-call table. */
+AVX512_INLINE void lbs_blend(const skl_kernel_args *a, const block_ref *r, __m512 m[12])
 {
-    const skl_bind *b = a->bind;
-    soa_perm P;
-    soa_perm_init(&P);
-    for (size_t c = c0; c < c1; c++) {
-        uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
-        if (blk == SKL_NO_BLOCK) {
-            if (with_normals) skl_lbs_n_avx2(a, c, c + 1);
-            else skl_lbs_avx2(a, c, c + 1);
-            continue;
-        }
-        const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
-        for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
-            const size_t n = nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK;
-            const skl_block *B = b->blocks + blk;
-            const skl_block_entry *E = b->entries + B->first;
-            const float *W = b->entry_w + SKL_BLOCK * (size_t)B->first;
-            /* m[0..2] column 0 xyz, m[3..5] column 1, m[6..8] column 2, m[9..11] translation */
-            __m512 m[12];
-            _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = _mm512_setzero_ps();
-            for (size_t u = 0; u < B->n; u++) {
-                const float *M = a->mats + SKL_MAT_FLOATS * E[u].bone;
-                const __m512 w = _mm512_load_ps(W + SKL_BLOCK * u);
-                _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
-                    _Pragma("GCC unroll 16") for (int r = 0; r < 3; r++)
-                        m[3 * col + r] = _mm512_fmadd_ps(w, BCAST(M[4 * col + r]), m[3 * col + r]);
-            }
-            const size_t v = v0 + g;
-            __m512 p[3];
-            load16(&P, b->rest_pos + 3 * v, n, p);
-            __m512 o[3];
-            _Pragma("GCC unroll 16") for (int r = 0; r < 3; r++)
-                o[r] = _mm512_fmadd_ps(m[r], p[0], _mm512_fmadd_ps(m[3 + r], p[1], _mm512_fmadd_ps(m[6 + r], p[2], m[9 + r])));
-            store16(&P, a->out_pos + 3 * v, n, o[0], o[1], o[2]);
-            if (with_normals) {
-                __m512 nn[3];
-                load16(&P, b->rest_nrm + 3 * v, n, nn);
-                /* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns */
-                const __m512 *a0 = m, *a1 = m + 3, *a2 = m + 6;
-                __m512 r[3];
-                _Pragma("GCC unroll 16") for (int i = 0; i < 3; i++) {
-                    const int j = (i + 1) % 3, k = (i + 2) % 3;
-                    const __m512 c12 = _mm512_fmsub_ps(a1[j], a2[k], _mm512_mul_ps(a1[k], a2[j]));
-                    const __m512 c20 = _mm512_fmsub_ps(a2[j], a0[k], _mm512_mul_ps(a2[k], a0[j]));
-                    const __m512 c01 = _mm512_fmsub_ps(a0[j], a1[k], _mm512_mul_ps(a0[k], a1[j]));
-                    r[i] = _mm512_fmadd_ps(nn[0], c12, _mm512_fmadd_ps(nn[1], c20, _mm512_mul_ps(nn[2], c01)));
-                }
-                __m512 uy, uz;
-                const __m512 ux = unit_or_zero16(r[0], r[1], r[2], &uy, &uz);
-                store16(&P, a->out_nrm + 3 * v, n, ux, uy, uz);
-            }
-        }
+    _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = _mm512_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        const float *M = a->mats + SKL_MAT_FLOATS * r->E[u].bone;
+        const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
+            _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
+                m[3 * col + row] = _mm512_fmadd_ps(w, _mm512_set1_ps(M[4 * col + row]), m[3 * col + row]);
     }
 }
 
-AVX512_INLINE void dqs_blocks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals)
+AVX512_INLINE void lbs_point(const __m512 m[12], const __m512 p[3], __m512 o[3])
+{
+    _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
+        o[row] = _mm512_fmadd_ps(m[row], p[0],
+                                 _mm512_fmadd_ps(m[3 + row], p[1], _mm512_fmadd_ps(m[6 + row], p[2], m[9 + row])));
+}
+
+/* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns; unit or zero. */
+AVX512_INLINE void lbs_normal(const __m512 m[12], const __m512 nn[3], __m512 o[3])
+{
+    const __m512 *a0 = m, *a1 = m + 3, *a2 = m + 6;
+    __m512 r[3];
+    _Pragma("GCC unroll 16") for (int i = 0; i < 3; i++) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const __m512 c12 = _mm512_fmsub_ps(a1[j], a2[k], _mm512_mul_ps(a1[k], a2[j]));
+        const __m512 c20 = _mm512_fmsub_ps(a2[j], a0[k], _mm512_mul_ps(a2[k], a0[j]));
+        const __m512 c01 = _mm512_fmsub_ps(a0[j], a1[k], _mm512_mul_ps(a0[k], a1[j]));
+        r[i] = _mm512_fmadd_ps(nn[0], c12, _mm512_fmadd_ps(nn[1], c20, _mm512_mul_ps(nn[2], c01)));
+    }
+    o[0] = unit_or_zero16(r[0], r[1], r[2], &o[1], &o[2]);
+}
+
+/* DQS: the blended dual quaternion of each lane (acc: real w x y z, dual w x y z), each entry signed against the
+ * lane's strongest bone. */
+AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512 acc[8])
+{
+    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = zero;
+    const skl_block_entry *E = r->E;
+    if (r->B->uniform) {
+        /* one strongest bone for all lanes: each entry's pair is already signed against it */
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
+            const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
+                acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), acc[e]);
+        }
+        return;
+    }
+    /* each lane's strongest real part, then each entry signed per lane against it, with the dot summed
+     * (0+2)+(1+3) as skl_pose_pairs and the other kernels do */
+    __m512 q0[4] = {zero, zero, zero, zero};
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!E[u].strong) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
+    }
+    for (size_t u = 0; u < r->B->n; u++) {
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        const __m512 dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
+        const __mmask16 neg = _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ);
+        const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
+        const __m512 w = _mm512_mask_xor_ps(w0, neg, w0, sign);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
+            acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), acc[e]);
+    }
+}
+
+/* 2 / |real|^2 of the blend: the normalisation the formulas below fold in. */
+AVX512_INLINE __m512 dq_inv2(const __m512 q[8])
+{
+    const __m512 l2 =
+        _mm512_fmadd_ps(q[3], q[3], _mm512_fmadd_ps(q[2], q[2], _mm512_fmadd_ps(q[1], q[1], _mm512_mul_ps(q[0], q[0]))));
+    return _mm512_div_ps(_mm512_set1_ps(2.0f), _mm512_max_ps(l2, _mm512_set1_ps(1e-30f)));
+}
+
+/* p' = p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v (as kernels_avx2.c) */
+AVX512_INLINE void dq_point(const __m512 q[8], __m512 inv2, const __m512 p[3], __m512 o[3])
+{
+    const __m512 W = q[0], X = q[1], Y = q[2], Z = q[3], EW = q[4], EX = q[5], EY = q[6], EZ = q[7];
+    const __m512 px = p[0], py = p[1], pz = p[2];
+    const __m512 ux = _mm512_add_ps(_mm512_fmadd_ps(W, px, _mm512_fmsub_ps(Y, pz, _mm512_mul_ps(Z, py))), EX);
+    const __m512 uy = _mm512_add_ps(_mm512_fmadd_ps(W, py, _mm512_fmsub_ps(Z, px, _mm512_mul_ps(X, pz))), EY);
+    const __m512 uz = _mm512_add_ps(_mm512_fmadd_ps(W, pz, _mm512_fmsub_ps(X, py, _mm512_mul_ps(Y, px))), EZ);
+    const __m512 rx = _mm512_fmsub_ps(W, EX, _mm512_fmsub_ps(EW, X, _mm512_fmsub_ps(Y, uz, _mm512_mul_ps(Z, uy))));
+    const __m512 ry = _mm512_fmsub_ps(W, EY, _mm512_fmsub_ps(EW, Y, _mm512_fmsub_ps(Z, ux, _mm512_mul_ps(X, uz))));
+    const __m512 rz = _mm512_fmsub_ps(W, EZ, _mm512_fmsub_ps(EW, Z, _mm512_fmsub_ps(X, uy, _mm512_mul_ps(Y, ux))));
+    o[0] = _mm512_fmadd_ps(inv2, rx, px);
+    o[1] = _mm512_fmadd_ps(inv2, ry, py);
+    o[2] = _mm512_fmadd_ps(inv2, rz, pz);
+}
+
+/* n' = n + inv2 v x (v x n + w n): the blended rotation */
+AVX512_INLINE void dq_normal(const __m512 q[8], __m512 inv2, const __m512 nn[3], __m512 o[3])
+{
+    const __m512 W = q[0], X = q[1], Y = q[2], Z = q[3];
+    const __m512 nx = nn[0], ny = nn[1], nz = nn[2];
+    const __m512 tx = _mm512_fmadd_ps(W, nx, _mm512_fmsub_ps(Y, nz, _mm512_mul_ps(Z, ny)));
+    const __m512 ty = _mm512_fmadd_ps(W, ny, _mm512_fmsub_ps(Z, nx, _mm512_mul_ps(X, nz)));
+    const __m512 tz = _mm512_fmadd_ps(W, nz, _mm512_fmsub_ps(X, ny, _mm512_mul_ps(Y, nx)));
+    o[0] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(Y, tz, _mm512_mul_ps(Z, ty)), nx);
+    o[1] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(Z, tx, _mm512_mul_ps(X, tz)), ny);
+    o[2] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx)), nz);
+}
+
+enum { M_LBS, M_DQS, M_BLEND };
+
+/* BLEND: each lane's factor (0 = LBS, 1 = DQS); *pure 0 or 1 when every lane in use has that factor, else 2. */
+AVX512_INLINE __m512 blend_factors(const skl_bind *b, const block_ref *r, int *pure)
+{
+    const __mmask16 used = (__mmask16)(r->n >= 16 ? 0xFFFFu : (1u << r->n) - 1u);
+    const __m512 f = b->blend ? _mm512_maskz_loadu_ps(used, b->blend + r->v) : _mm512_set1_ps(b->blend_factor);
+    const __mmask16 zeros = _mm512_mask_cmp_ps_mask(used, f, _mm512_setzero_ps(), _CMP_EQ_OQ);
+    const __mmask16 ones = _mm512_mask_cmp_ps_mask(used, f, _mm512_set1_ps(1.0f), _CMP_EQ_OQ);
+    *pure = zeros == used ? 0 : ones == used ? 1 : 2;
+    return f;
+}
+
+/* The chunk's blocks by method; chunks without blocks go to the AVX2 kernel of the same method. */
+AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, const int method, const int with_normals)
 {
     const skl_bind *b = a->bind;
-    const __m512 two = _mm512_set1_ps(2.0f), tiny = _mm512_set1_ps(1e-30f), zero = _mm512_setzero_ps();
-    const __m512 sign = _mm512_set1_ps(-0.0f);
     soa_perm P;
     soa_perm_init(&P);
     for (size_t c = c0; c < c1; c++) {
         uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
         if (blk == SKL_NO_BLOCK) {
-            if (with_normals) skl_dqs_n_avx2(a, c, c + 1);
-            else skl_dqs_avx2(a, c, c + 1);
+            if (method == M_LBS) (with_normals ? skl_lbs_n_avx2 : skl_lbs_avx2)(a, c, c + 1);
+            else if (method == M_DQS) (with_normals ? skl_dqs_n_avx2 : skl_dqs_avx2)(a, c, c + 1);
+            else (with_normals ? skl_blend_n_avx2 : skl_blend_avx2)(a, c, c + 1);
             continue;
         }
         const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
-            const size_t n = nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK;
             const skl_block *B = b->blocks + blk;
-            const skl_block_entry *E = b->entries + B->first;
-            const float *W = b->entry_w + SKL_BLOCK * (size_t)B->first;
-            __m512 acc[8];
-            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm512_setzero_ps();
-            if (B->uniform) {
-                /* one strongest bone for all lanes: each entry's pair is already signed against it */
-                for (size_t u = 0; u < B->n; u++) {
-                    const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
-                    const __m512 w = _mm512_load_ps(W + SKL_BLOCK * u);
-                    _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm512_fmadd_ps(w, BCAST(D[e]), acc[e]);
-                }
+            const block_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first, v0 + g,
+                                 nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK};
+            int part = method == M_LBS ? 0 : 1; /* 0: LBS only, 1: DQS only, 2: both, mixed by f */
+            __m512 f = _mm512_setzero_ps();
+            if (method == M_BLEND) f = blend_factors(b, &r, &part);
+            __m512 m[12], q[8], p[3], nn[3], lp[3], dp[3], ln[3], dn[3], inv2 = _mm512_setzero_ps();
+            /* zeroed for the compiler's sake (each part writes what it reads; the dead stores go away) */
+            _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = inv2;
+            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) q[e] = inv2;
+            _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) nn[e] = lp[e] = dp[e] = ln[e] = dn[e] = inv2;
+            load16(&P, b->rest_pos + 3 * r.v, r.n, p);
+            if (with_normals) load16(&P, b->rest_nrm + 3 * r.v, r.n, nn);
+            /* two passes over the entries when both are needed: one pass holding 12 + 8 accumulators and the
+             * strongest real parts measured 2x slower (register spills) */
+            if (part != 1) {
+                lbs_blend(a, &r, m);
+                lbs_point(m, p, lp);
+                if (with_normals) lbs_normal(m, nn, ln);
+            }
+            if (part != 0) {
+                dq_blend(a, &r, q);
+                inv2 = dq_inv2(q);
+                dq_point(q, inv2, p, dp);
+                if (with_normals) dq_normal(q, inv2, nn, dn);
+            }
+            float *op = a->out_pos + 3 * r.v, *on = with_normals ? a->out_nrm + 3 * r.v : NULL;
+            if (part == 0) {
+                store16(&P, op, r.n, lp[0], lp[1], lp[2]);
+                if (on) store16(&P, on, r.n, ln[0], ln[1], ln[2]);
+            } else if (part == 1) {
+                store16(&P, op, r.n, dp[0], dp[1], dp[2]);
+                if (on) store16(&P, on, r.n, dn[0], dn[1], dn[2]);
             } else {
-                /* each lane's strongest real part, then each entry signed per lane against it, with the dot
-                 * summed (0+2)+(1+3) as skl_pose_pairs and the other kernels do */
-                __m512 q0[4] = {zero, zero, zero, zero};
-                for (size_t u = 0; u < B->n; u++) {
-                    if (!E[u].strong) continue;
-                    const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-                    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, BCAST(D[e]));
+                /* f DQS + (1 - f) LBS, as kernels_blend_avx2.c; the mixed normal made unit again */
+                const __m512 gf = _mm512_sub_ps(_mm512_set1_ps(1.0f), f);
+                __m512 o[3];
+                _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
+                    o[e] = _mm512_fmadd_ps(f, dp[e], _mm512_mul_ps(gf, lp[e]));
+                store16(&P, op, r.n, o[0], o[1], o[2]);
+                if (on) {
+                    _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
+                        o[e] = _mm512_fmadd_ps(f, dn[e], _mm512_mul_ps(gf, ln[e]));
+                    __m512 uy, uz;
+                    const __m512 ux = unit_or_zero16(o[0], o[1], o[2], &uy, &uz);
+                    store16(&P, on, r.n, ux, uy, uz);
                 }
-                for (size_t u = 0; u < B->n; u++) {
-                    const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-                    const __m512 dot = _mm512_add_ps(
-                        _mm512_add_ps(_mm512_mul_ps(BCAST(D[0]), q0[0]), _mm512_mul_ps(BCAST(D[2]), q0[2])),
-                        _mm512_add_ps(_mm512_mul_ps(BCAST(D[1]), q0[1]), _mm512_mul_ps(BCAST(D[3]), q0[3])));
-                    const __mmask16 neg = _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ);
-                    const __m512 w0 = _mm512_load_ps(W + SKL_BLOCK * u);
-                    const __m512 w = _mm512_mask_xor_ps(w0, neg, w0, sign);
-                    _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm512_fmadd_ps(w, BCAST(D[e]), acc[e]);
-                }
-            }
-            const __m512 Wq = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
-            const __m512 EW = acc[4], EX = acc[5], EY = acc[6], EZ = acc[7];
-            const __m512 l2 =
-                _mm512_fmadd_ps(Z, Z, _mm512_fmadd_ps(Y, Y, _mm512_fmadd_ps(X, X, _mm512_mul_ps(Wq, Wq))));
-            const __m512 inv2 = _mm512_div_ps(two, _mm512_max_ps(l2, tiny));
-            const size_t v = v0 + g;
-            __m512 p[3];
-            load16(&P, b->rest_pos + 3 * v, n, p);
-            const __m512 px = p[0], py = p[1], pz = p[2];
-            /* p' = p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v (as kernels_avx2.c) */
-            const __m512 ux = _mm512_add_ps(_mm512_fmadd_ps(Wq, px, _mm512_fmsub_ps(Y, pz, _mm512_mul_ps(Z, py))), EX);
-            const __m512 uy = _mm512_add_ps(_mm512_fmadd_ps(Wq, py, _mm512_fmsub_ps(Z, px, _mm512_mul_ps(X, pz))), EY);
-            const __m512 uz = _mm512_add_ps(_mm512_fmadd_ps(Wq, pz, _mm512_fmsub_ps(X, py, _mm512_mul_ps(Y, px))), EZ);
-            const __m512 rx =
-                _mm512_fmsub_ps(Wq, EX, _mm512_fmsub_ps(EW, X, _mm512_fmsub_ps(Y, uz, _mm512_mul_ps(Z, uy))));
-            const __m512 ry =
-                _mm512_fmsub_ps(Wq, EY, _mm512_fmsub_ps(EW, Y, _mm512_fmsub_ps(Z, ux, _mm512_mul_ps(X, uz))));
-            const __m512 rz =
-                _mm512_fmsub_ps(Wq, EZ, _mm512_fmsub_ps(EW, Z, _mm512_fmsub_ps(X, uy, _mm512_mul_ps(Y, ux))));
-            store16(&P, a->out_pos + 3 * v, n, _mm512_fmadd_ps(inv2, rx, px), _mm512_fmadd_ps(inv2, ry, py),
-                    _mm512_fmadd_ps(inv2, rz, pz));
-            if (with_normals) {
-                __m512 nn[3];
-                load16(&P, b->rest_nrm + 3 * v, n, nn);
-                const __m512 nx = nn[0], ny = nn[1], nz = nn[2];
-                const __m512 tx = _mm512_fmadd_ps(Wq, nx, _mm512_fmsub_ps(Y, nz, _mm512_mul_ps(Z, ny)));
-                const __m512 ty = _mm512_fmadd_ps(Wq, ny, _mm512_fmsub_ps(Z, nx, _mm512_mul_ps(X, nz)));
-                const __m512 tz = _mm512_fmadd_ps(Wq, nz, _mm512_fmsub_ps(X, ny, _mm512_mul_ps(Y, nx)));
-                const __m512 sx = _mm512_fmsub_ps(Y, tz, _mm512_mul_ps(Z, ty));
-                const __m512 sy = _mm512_fmsub_ps(Z, tx, _mm512_mul_ps(X, tz));
-                const __m512 sz = _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx));
-                store16(&P, a->out_nrm + 3 * v, n, _mm512_fmadd_ps(inv2, sx, nx), _mm512_fmadd_ps(inv2, sy, ny),
-                        _mm512_fmadd_ps(inv2, sz, nz));
             }
         }
     }
 }
 
-AVX512 void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_blocks(a, c0, c1, 0); }
-AVX512 void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_blocks(a, c0, c1, 1); }
-AVX512 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_blocks(a, c0, c1, 0); }
-AVX512 void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_blocks(a, c0, c1, 1); }
+AVX512 void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_LBS, 0); }
+AVX512 void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_LBS, 1); }
+AVX512 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_DQS, 0); }
+AVX512 void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_DQS, 1); }
+AVX512 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 0); }
+AVX512 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 1); }

@@ -135,7 +135,7 @@ class BindingTest(unittest.TestCase):
     def test_context(self):
         ctx = native.Context(2)
         self.assertEqual(ctx.threads, 2)
-        self.assertIn(ctx.simd, ("scalar", "AVX2"))
+        self.assertIn(ctx.simd, ("scalar", "AVX2", "AVX-512"))
         ctx.close()
         ctx.close()  # twice is fine
 
