@@ -284,8 +284,9 @@ int main(int argc, char **argv)
     }
     fprintf(f, "# Skinlab BLEND and COR benchmark\n\n%s, %ld logical CPUs (1-minute load %.1f at the start, %.1f at the "
                "end). Mesh: %s, %zu vertices, %zu bones, %zu triangles. Poses: rigid, random (up to 90 degrees), "
-               "fixed seed. BLEND: factor 0.5 on every vertex (every chunk runs LBS and DQS: the costly case; a chunk "
-               "whose factors are all 0 or all 1 costs LBS or DQS alone); BLEND painted: factor 1 on the vertices whose "
+               "fixed seed. BLEND: factor 0.5 on every vertex (every block of 16 vertices, or 64-vertex chunk on the "
+               "AVX2 kernels, runs LBS and DQS: the costly case; one whose factors are all 0 or all 1 costs LBS or "
+               "DQS alone); BLEND painted: factor 1 on the vertices whose "
                "strongest weight is below 0.5 (%.1f%% of them), 0 elsewhere. Median of %d rounds after %d warm-up "
                "rounds, the six cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
                "reference moves the bind's bytes; COR reads 12 bytes a vertex more, its centres).\n\n",
