@@ -343,10 +343,12 @@ static void test_blend_half_lies_between(void)
 static void test_blend_per_vertex_factors(void)
 {
     mesh m;
-    make_random(&m, 2000, 8, 4, 0);
+    make_random(&m, 2005, 8, 4, 0); /* the last chunk ends in a partial block of 16 */
     float *f = malloc(m.n * sizeof(float));
     for (size_t v = 0; v < m.n; v++) f[v] = (v % 3 == 0) ? 0.0f : (v % 3 == 1) ? 1.0f : 0.25f;
-    for (size_t v = 640; v < 704; v++) f[v] = 1.0f; /* a whole chunk of DQS */
+    for (size_t v = 640; v < 704; v++) f[v] = 1.0f;   /* a whole chunk of DQS */
+    for (size_t v = 1024; v < 1040; v++) f[v] = 0.0f; /* blocks of 16 of LBS and of DQS inside a mixed chunk */
+    for (size_t v = 1056; v < 1072; v++) f[v] = 1.0f;
     skl_context *c = new_ctx(2, 0);
     float *mats = malloc(12 * m.n_bones * sizeof(float));
     random_rigid(mats, m.n_bones, 2.0f);
@@ -363,8 +365,19 @@ static void test_blend_per_vertex_factors(void)
             const double want = (1.0 - f[v]) * lp[i] + (double)f[v] * dp[i];
             CHECK(fabs(bp[i] - want) <= 1e-5);
         }
+    /* with normals too, against the portable kernels */
+    skl_context *cs = new_ctx(2, SKL_CONTEXT_FORCE_SCALAR);
+    float *bn = malloc(n3 * 4), *sp = malloc(n3 * 4), *sn = malloc(n3 * 4);
+    deform_ok(c, b, SKL_METHOD_BLEND, mats, m.n_bones, bp, bn, m.n);
+    deform_ok(cs, b, SKL_METHOD_BLEND, mats, m.n_bones, sp, sn, m.n);
+    for (size_t i = 0; i < n3; i++) {
+        CHECK(fabs(bp[i] - sp[i]) <= 1e-5);
+        CHECK(fabs(bn[i] - sn[i]) <= 1e-5);
+    }
+    skl_context_destroy(cs);
     skl_bind_destroy(b);
     skl_context_destroy(c);
+    free(bn), free(sp), free(sn);
     free(lp), free(dp), free(bp), free(mats), free(f);
     mesh_free(&m);
 }
