@@ -132,7 +132,7 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         skl_pose_lbs(ctx->mats, m, n_bones);
         if (avx2 && bind->pairs) {
             skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
-            fn = nrm ? skl_cor_n_avx2 : skl_cor_avx2;
+            fn = avx512 ? (nrm ? skl_cor_n_avx512 : skl_cor_avx512) : (nrm ? skl_cor_n_avx2 : skl_cor_avx2);
         } else {
             fn = nrm ? skl_cor_n_scalar : skl_cor_scalar;
         }

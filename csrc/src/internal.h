@@ -176,6 +176,9 @@ void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 /* BLEND, unscaled, with the pair tables of skl_blend_avx2 (a is a skl_blend_args): per block LBS, DQS or both */
 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+/* COR with bind->pairs and the table of skl_pose_cor_pairs, as skl_cor_avx2 */
+void skl_cor_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_cor_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 
 /* blend.c: SKL_METHOD_BLEND's bind options (validated before anything is allocated) and their layout. */
 int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices);

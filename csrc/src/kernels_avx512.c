@@ -1,4 +1,4 @@
-/* kernels_avx512.c - AVX-512 LBS, DQS and BLEND on shared-bone blocks (blocks.c): 16 vertices a block, one a lane.
+/* kernels_avx512.c - AVX-512 LBS, DQS, BLEND and COR on shared-bone blocks (blocks.c): 16 vertices a block, one a lane.
  * Each entry (a bone of the block) costs one 16-wide FMA for each of the 12 matrix entries (LBS) or 8 dual-quaternion
  * floats (DQS), with the bone's value broadcast straight from the per-call table; then the whole block is
  * transformed as structure of arrays. Chunks the bind left in the slot layout go to the AVX2 kernels, so this file
@@ -178,8 +178,47 @@ AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512
     }
 }
 
+/* COR: LBS's matrix (m, as lbs_blend) and the rotation quaternion (q[0..3], signed as DQS) of each lane; uniform
+ * blocks read both from the COR pair table (skl_pose_cor_pairs). */
+AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m512 m[12], __m512 q[4])
+{
+    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = zero;
+    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = zero;
+    const skl_block_entry *E = r->E;
+    if (r->B->uniform) {
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *T = a->pair_dqs + SKL_COR_PAIR_FLOATS * E[u].pair;
+            const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), q[e]);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++)
+                m[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), m[e]);
+        }
+        return;
+    }
+    __m512 q0[4] = {zero, zero, zero, zero};
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!E[u].strong) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
+    }
+    for (size_t u = 0; u < r->B->n; u++) {
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *M = a->mats + SKL_MAT_FLOATS * E[u].bone;
+        const __m512 dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
+        const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
+        const __m512 w = _mm512_mask_xor_ps(w0, _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ), w0, sign);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), q[e]);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
+            _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
+                m[3 * col + row] = _mm512_fmadd_ps(w0, _mm512_set1_ps(M[4 * col + row]), m[3 * col + row]);
+    }
+}
+
 /* 2 / |real|^2 of the blend: the normalisation the formulas below fold in. */
-AVX512_INLINE __m512 dq_inv2(const __m512 q[8])
+AVX512_INLINE __m512 dq_inv2(const __m512 q[4])
 {
     const __m512 l2 =
         _mm512_fmadd_ps(q[3], q[3], _mm512_fmadd_ps(q[2], q[2], _mm512_fmadd_ps(q[1], q[1], _mm512_mul_ps(q[0], q[0]))));
@@ -202,8 +241,8 @@ AVX512_INLINE void dq_point(const __m512 q[8], __m512 inv2, const __m512 p[3], _
     o[2] = _mm512_fmadd_ps(inv2, rz, pz);
 }
 
-/* n' = n + inv2 v x (v x n + w n): the blended rotation */
-AVX512_INLINE void dq_normal(const __m512 q[8], __m512 inv2, const __m512 nn[3], __m512 o[3])
+/* n' = n + inv2 v x (v x n + w n): the blended rotation (q[0..3]) */
+AVX512_INLINE void dq_normal(const __m512 q[4], __m512 inv2, const __m512 nn[3], __m512 o[3])
 {
     const __m512 W = q[0], X = q[1], Y = q[2], Z = q[3];
     const __m512 nx = nn[0], ny = nn[1], nz = nn[2];
@@ -215,7 +254,7 @@ AVX512_INLINE void dq_normal(const __m512 q[8], __m512 inv2, const __m512 nn[3],
     o[2] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx)), nz);
 }
 
-enum { M_LBS, M_DQS, M_BLEND };
+enum { M_LBS, M_DQS, M_BLEND, M_COR };
 
 /* BLEND: each lane's factor (0 = LBS, 1 = DQS); *pure 0 or 1 when every lane in use has that factor, else 2. */
 AVX512_INLINE __m512 blend_factors(const skl_bind *b, const block_ref *r, int *pure)
@@ -239,7 +278,8 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
         if (blk == SKL_NO_BLOCK) {
             if (method == M_LBS) (with_normals ? skl_lbs_n_avx2 : skl_lbs_avx2)(a, c, c + 1);
             else if (method == M_DQS) (with_normals ? skl_dqs_n_avx2 : skl_dqs_avx2)(a, c, c + 1);
-            else (with_normals ? skl_blend_n_avx2 : skl_blend_avx2)(a, c, c + 1);
+            else if (method == M_BLEND) (with_normals ? skl_blend_n_avx2 : skl_blend_avx2)(a, c, c + 1);
+            else (with_normals ? skl_cor_n_avx2 : skl_cor_avx2)(a, c, c + 1);
             continue;
         }
         const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
@@ -247,6 +287,26 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
             const skl_block *B = b->blocks + blk;
             const block_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first, v0 + g,
                                  nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK};
+            if (method == M_COR) {
+                /* R(q) (p - c) + A c, normals R(q) n (as kernels_blend_avx2.c) */
+                __m512 m[12], q[4], p[3], ctr[3], x[3], xr[3], ac[3];
+                cor_blend(a, &r, m, q);
+                const __m512 inv2 = dq_inv2(q);
+                load16(&P, b->rest_pos + 3 * r.v, r.n, p);
+                load16(&P, b->cor_centers + 3 * r.v, r.n, ctr);
+                _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) x[e] = _mm512_sub_ps(p[e], ctr[e]);
+                dq_normal(q, inv2, x, xr);
+                lbs_point(m, ctr, ac);
+                store16(&P, a->out_pos + 3 * r.v, r.n, _mm512_add_ps(xr[0], ac[0]), _mm512_add_ps(xr[1], ac[1]),
+                        _mm512_add_ps(xr[2], ac[2]));
+                if (with_normals) {
+                    __m512 nn[3], rn[3];
+                    load16(&P, b->rest_nrm + 3 * r.v, r.n, nn);
+                    dq_normal(q, inv2, nn, rn);
+                    store16(&P, a->out_nrm + 3 * r.v, r.n, rn[0], rn[1], rn[2]);
+                }
+                continue;
+            }
             int part = method == M_LBS ? 0 : 1; /* 0: LBS only, 1: DQS only, 2: both, mixed by f */
             __m512 f = _mm512_setzero_ps();
             if (method == M_BLEND) f = blend_factors(b, &r, &part);
@@ -302,3 +362,5 @@ AVX512 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run
 AVX512 void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_DQS, 1); }
 AVX512 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 0); }
 AVX512 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 1); }
+AVX512 void skl_cor_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_COR, 0); }
+AVX512 void skl_cor_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_COR, 1); }

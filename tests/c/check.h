@@ -28,9 +28,14 @@ static int g_passed, g_failed, g_current_failed;
         }                                                                                                          \
     } while (0)
 
+/* Each test program defines it: puts shared state (the random generator) back to its start, so that a test's data
+ * do not depend on which tests ran before it. */
+static void test_setup(void);
+
 static void run_test(const char *name, void (*fn)(void))
 {
     g_current_failed = 0;
+    test_setup();
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     fn();

@@ -8,6 +8,7 @@
 #include <time.h>
 
 static uint32_t g_rng = 987654321u;
+static void test_setup(void) { g_rng = 987654321u; }
 static uint32_t rnd(void)
 {
     g_rng ^= g_rng << 13;

@@ -11,6 +11,7 @@
 /* ---------------------------------------------------------------- helpers */
 
 static uint32_t g_rng = 12345u;
+static void test_setup(void) { g_rng = 12345u; }
 static uint32_t rnd(void)
 {
     g_rng ^= g_rng << 13;
@@ -668,13 +669,27 @@ static void make_patchy(mesh *m)
     m->off[n] = (uint32_t)k;
 }
 
-/* Every SIMD level (the default, forced AVX2, scalar) gives the same result within float rounding, on every layout,
- * and each is bitwise the same on 1 and 2 threads. */
+/* Every SIMD level (the default, forced AVX2, scalar) gives the same result within float rounding, on every layout
+ * and for every method, and each is bitwise the same on 1 and 2 threads. */
 static void test_simd_levels_agree(void)
 {
     mesh m;
     make_patchy(&m);
-    skl_bind *b = bind_mesh(&m, NULL);
+    /* BLEND factors: whole blocks of 0 and of 1, and mixed ones; COR centres from triangles of consecutive vertices */
+    float *factor = malloc(m.n * sizeof(float));
+    for (size_t v = 0; v < m.n; v++) factor[v] = (v / 16) % 3 == 0 ? 0.0f : (v / 16) % 3 == 1 ? 1.0f : (float)(v % 5) / 4;
+    skl_bind_options opt;
+    memset(&opt, 0, sizeof opt);
+    opt.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    opt.blend_weights = factor;
+    skl_bind *b = bind_mesh(&m, &opt);
+    const size_t n_tri = m.n / 3;
+    uint32_t *tri = malloc(3 * n_tri * sizeof(uint32_t));
+    for (size_t i = 0; i < 3 * n_tri; i++) tri[i] = (uint32_t)i;
+    skl_context *cc = new_ctx(1, 0);
+    CHECK_RC(skl_bind_compute_cor(cc, b, n_tri, tri, 0.0f, 0.0f), SKL_OK);
+    skl_context_destroy(cc);
+    free(tri);
     const uint32_t flags[3] = {0u, SKL_CONTEXT_FORCE_AVX2, SKL_CONTEXT_FORCE_SCALAR};
     skl_context *ctx[3][2];
     for (int l = 0; l < 3; l++)
@@ -683,7 +698,7 @@ static void test_simd_levels_agree(void)
     float *p[3][2], *nr[3][2];
     for (int l = 0; l < 3; l++)
         for (int t = 0; t < 2; t++) p[l][t] = alloc_out(m.n), nr[l][t] = alloc_out(m.n);
-    for (int method = 0; method < 2; method++) {
+    for (int method = 0; method < 4; method++) { /* LBS, DQS, BLEND, COR */
         random_rigid(mats, 200, 3.0f);
         if (method == SKL_METHOD_LBS) /* LBS takes any affine matrix */
             for (int i = 0; i < 10; i++) mats[12 * i] *= 1.7f, mats[12 * i + 5] *= 0.6f, mats[12 * i + 1] += 0.3f;
@@ -709,10 +724,11 @@ static void test_simd_levels_agree(void)
             CHECK(en < 1e-5);
         }
     }
-    /* vertices at rest (kind 3 with no influence) come back exactly */
+    /* vertices at rest (kind 3 with no influence) come back exactly (p holds COR's result: centre = position) */
     for (size_t v = 0; v < m.n; v++)
         if (m.off[v] == m.off[v + 1])
             for (int e = 0; e < 3; e++) CHECK(p[0][0][3 * v + (size_t)e] == m.pos[3 * v + (size_t)e]);
+    free(factor);
     for (int l = 0; l < 3; l++)
         for (int t = 0; t < 2; t++) {
             free(p[l][t]);
@@ -738,12 +754,16 @@ static void test_many_bone_pairs_agree(void)
         const int32_t mm = method == 2 ? SKL_METHOD_DQS : method;
         CHECK_RC(skl_deform(cs, b, mm, mats, 2000, p1, n1, m.n), SKL_OK);
         CHECK_RC(skl_deform(cv, b, mm, mats, 2000, p2, n2, m.n), SKL_OK);
-        /* LBS normals are left out here: 5 random bones turned up to 3 radians can blend to a nearly singular
-         * matrix, whose cofactor normal is ill-conditioned (2.8e-5 apart on one seed); the pair table is DQS's */
-        double e = 0;
-        for (size_t i = 0; i < 3 * m.n; i++)
-            e = fmax(e, fmax(fabs(p1[i] - p2[i]), mm == SKL_METHOD_LBS ? 0.0 : fabs(n1[i] - n2[i])));
-        CHECK(e < 1e-5);
+        /* Normals from a cofactor (LBS; scaled DQS's blended scale) get 1e-4: 5 random bones turned up to 3
+         * radians, some mirrored, can blend to a nearly singular matrix, whose cofactor normal is ill-conditioned
+         * (2.8e-5 and 3.0e-5 apart on two seeds); positions and rigid DQS normals get 1e-5 */
+        double ep = 0, en = 0;
+        for (size_t i = 0; i < 3 * m.n; i++) {
+            ep = fmax(ep, fabs(p1[i] - p2[i]));
+            en = fmax(en, fabs(n1[i] - n2[i]));
+        }
+        CHECK(ep < 1e-5);
+        CHECK(en < (method == 1 ? 1e-5 : 1e-4));
     }
     free(mats);
     free(p1);
@@ -1049,7 +1069,7 @@ static void test_dqs_single_scaled_bone_is_exact(void)
         skl_context *ctx = new_ctx(1, 0);
         float *op = alloc_out(m.n), *on = alloc_out(m.n);
         CHECK_RC(skl_deform(ctx, b, SKL_METHOD_DQS, M, 1, op, on, m.n), SKL_OK);
-        double ep = 0, en = 0;
+        double ep = 0, en = 0, scale_ref = 0;
         for (size_t v = 0; v < m.n; v++) {
             double ref[3], rn[3];
             apply_mat(ref, M, m.pos + 3 * v);
@@ -1057,9 +1077,11 @@ static void test_dqs_single_scaled_bone_is_exact(void)
             for (int k = 0; k < 3; k++) {
                 ep = fmax(ep, fabs(op[3 * v + (size_t)k] - ref[k]));
                 en = fmax(en, fabs(on[3 * v + (size_t)k] - rn[k]));
+                scale_ref = fmax(scale_ref, fabs(ref[k]));
             }
         }
-        CHECK(ep < 2e-5);
+        /* float rounding grows with the result's size (one random pose put it at 2.5e-5 for positions up to 4) */
+        CHECK(ep < 2e-5 * fmax(1.0, scale_ref));
         CHECK(en < 2e-5);
         free(op);
         free(on);
