@@ -24,11 +24,13 @@
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
-#define N_KINDS 6
+#define N_KINDS 7
 #define KIND_STREAM 4 /* the methods are 0..3 */
 #define KIND_PAINTED 5 /* BLEND with per-vertex factors: 1 where the strongest weight is below 0.5, else 0 */
+#define KIND_REGION 6  /* BLEND with a painted region: 1 on one side of a plane, 0 on the other, a smooth band between */
 
-static const char *const kind_names[N_KINDS] = {"LBS", "DQS", "BLEND", "COR", "stream", "BLEND painted"};
+static const char *const kind_names[N_KINDS] = {"LBS", "DQS", "BLEND", "COR", "stream", "BLEND painted",
+                                                "BLEND region"};
 
 typedef struct options {
     size_t n_vertices, n_small;
@@ -166,8 +168,8 @@ static pre_row time_precompute(const bench_mesh *m, const uint32_t *tri, size_t 
     return p;
 }
 
-static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *painted, int normals,
-                        skl_context *ctx, unsigned threads, const float *poses, int runs)
+static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *painted, const skl_bind *region,
+                        int normals, skl_context *ctx, unsigned threads, const float *poses, int runs)
 {
     const size_t n = m->n_vertices;
     const size_t bytes_read = skl_bind_memory_bytes(b) + 12 * sizeof(float) * m->n_bones;
@@ -186,8 +188,9 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *
             if (k == KIND_STREAM) {
                 bench_stream_run(s);
             } else {
-                const int32_t rc = k == KIND_PAINTED ? skl_deform(ctx, painted, SKL_METHOD_BLEND, mtx, m->n_bones, pos, nrm, n)
-                                                     : skl_deform(ctx, b, k, mtx, m->n_bones, pos, nrm, n);
+                const skl_bind *bk = k == KIND_PAINTED ? painted : k == KIND_REGION ? region : b;
+                const int32_t method = k == KIND_PAINTED || k == KIND_REGION ? SKL_METHOD_BLEND : k;
+                const int32_t rc = skl_deform(ctx, bk, method, mtx, m->n_bones, pos, nrm, n);
                 if (rc != SKL_OK) die_skl("skl_deform", rc);
             }
             if (r >= 0) t[k][r] = 1e3 * (bench_now() - t0);
@@ -257,22 +260,49 @@ int main(int argc, char **argv)
         paint[v] = top < 0.5f ? 1.0f : 0.0f;
         n_painted += top < 0.5f;
     }
+    /* A region as a rigger paints one: DQS above the middle of the tallest axis, LBS below, a smooth 5% band */
+    float *region = malloc(m.n_vertices * sizeof(float));
+    size_t n_region_dqs = 0, n_region_band = 0;
+    if (!region) return 1;
+    {
+        float lo[3], hi[3];
+        for (int e = 0; e < 3; e++) lo[e] = hi[e] = m.positions[e];
+        for (size_t v = 0; v < m.n_vertices; v++)
+            for (int e = 0; e < 3; e++) {
+                const float x = m.positions[3 * v + (size_t)e];
+                lo[e] = x < lo[e] ? x : lo[e];
+                hi[e] = x > hi[e] ? x : hi[e];
+            }
+        int ax = 0;
+        for (int e = 1; e < 3; e++) ax = hi[e] - lo[e] > hi[ax] - lo[ax] ? e : ax;
+        const float mid = 0.5f * (lo[ax] + hi[ax]), band = 0.05f * (hi[ax] - lo[ax]);
+        for (size_t v = 0; v < m.n_vertices; v++) {
+            float t = (m.positions[3 * v + (size_t)ax] - mid) / band + 0.5f;
+            t = t < 0.0f ? 0.0f : t > 1.0f ? 1.0f : t;
+            region[v] = t * t * (3.0f - 2.0f * t);
+            n_region_dqs += region[v] == 1.0f;
+            n_region_band += region[v] > 0.0f && region[v] < 1.0f;
+        }
+    }
     for (int nr = 0; nr < 2 && !o.precompute_only; nr++) {
-        skl_bind *b = bind_tree(&m, nr, 0.5f, NULL), *bp = bind_tree(&m, nr, 0.0f, paint);
+        skl_bind *b = bind_tree(&m, nr, 0.5f, NULL), *bp = bind_tree(&m, nr, 0.0f, paint),
+                 *br = bind_tree(&m, nr, 0.0f, region);
         const int32_t rc = skl_bind_compute_cor(ctx[o.n_threads - 1], b, n_tri, tri, 0.0f, 0.0f);
         if (rc != SKL_OK) die_skl("skl_bind_compute_cor", rc);
         for (int ti = 0; ti < o.n_threads; ti++) {
             row *w = &rows[n_rows++];
-            *w = time_kernels(&m, b, bp, nr, ctx[ti], o.threads[ti], poses, o.runs);
-            printf("  %-17s %u thr: LBS %.2f  DQS %.2f  BLEND %.2f (%.2f x DQS)  painted %.2f (%.2f)  COR %.2f (%.2f x DQS)"
-                   "  stream %.2f ms\n",
+            *w = time_kernels(&m, b, bp, br, nr, ctx[ti], o.threads[ti], poses, o.runs);
+            printf("  %-17s %u thr: LBS %.2f  DQS %.2f  BLEND %.2f (%.2f x DQS)  painted %.2f (%.2f)  region %.2f (%.2f)"
+                   "  COR %.2f (%.2f x DQS)  stream %.2f ms\n",
                    nr ? "positions+normals" : "positions", o.threads[ti], w->median_ms[0], w->median_ms[1],
                    w->median_ms[2], w->median_ms[2] / w->median_ms[1], w->median_ms[KIND_PAINTED],
-                   w->median_ms[KIND_PAINTED] / w->median_ms[1], w->median_ms[3], w->median_ms[3] / w->median_ms[1],
+                   w->median_ms[KIND_PAINTED] / w->median_ms[1], w->median_ms[KIND_REGION],
+                   w->median_ms[KIND_REGION] / w->median_ms[1], w->median_ms[3], w->median_ms[3] / w->median_ms[1],
                    w->median_ms[KIND_STREAM]);
         }
         skl_bind_destroy(b);
         skl_bind_destroy(bp);
+        skl_bind_destroy(br);
     }
     if (getloadavg(load + 1, 1) != 1) load[1] = -1;
 
@@ -287,11 +317,14 @@ int main(int argc, char **argv)
                "fixed seed. BLEND: factor 0.5 on every vertex (every block of 16 vertices, or 64-vertex chunk on the "
                "AVX2 kernels, runs LBS and DQS: the costly case; one whose factors are all 0 or all 1 costs LBS or "
                "DQS alone); BLEND painted: factor 1 on the vertices whose "
-               "strongest weight is below 0.5 (%.1f%% of them), 0 elsewhere. Median of %d rounds after %d warm-up "
-               "rounds, the six cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
+               "strongest weight is below 0.5 (%.1f%% of them, scattered: the worst case for per-vertex factors), 0 "
+               "elsewhere; BLEND region: a region as a rigger paints one, factor 1 above the middle of the mesh's "
+               "tallest axis (%.1f%% of the vertices), 0 below, a smooth band of 5%% of the height between (%.1f%% "
+               "of the vertices). Median of %d rounds after %d warm-up rounds, the seven cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
                "reference moves the bind's bytes; COR reads 12 bytes a vertex more, its centres).\n\n",
             date, sysconf(_SC_NPROCESSORS_ONLN), load[0], load[1], m.description, m.n_vertices, m.n_bones, n_tri,
-            100.0 * (double)n_painted / (double)m.n_vertices, o.runs, WARMUP);
+            100.0 * (double)n_painted / (double)m.n_vertices, 100.0 * (double)n_region_dqs / (double)m.n_vertices,
+            100.0 * (double)n_region_band / (double)m.n_vertices, o.runs, WARMUP);
     fprintf(f, "| outputs | threads | method | ms | best ms | Mvert/s | of stream | / DQS |\n"
                "|---|---|---|---|---|---|---|---|\n");
     for (int i = 0; i < n_rows; i++)
@@ -341,6 +374,7 @@ int main(int argc, char **argv)
 
     free(poses);
     free(paint);
+    free(region);
     free(tri);
     bench_mesh_free(&m);
     for (int i = 0; i < o.n_threads; i++) skl_context_destroy(ctx[i]);

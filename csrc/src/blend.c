@@ -58,6 +58,20 @@ int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o)
         const uint8_t k = chunk_class(&b->blend_factor, 1);
         memset(b->blend_chunk, k, b->n_chunks);
     }
+    /* The same classes for the shared-bone blocks (16 vertices), so a pure block reads no factors at all. */
+    if (b->blocks) {
+        b->blend_block = malloc(b->n_blocks ? b->n_blocks : 1);
+        if (!b->blend_block) return SKL_ERR_OUT_OF_MEMORY;
+        for (size_t c = 0; c < b->n_chunks; c++) {
+            if (b->chunk_block[c] == SKL_NO_BLOCK) continue;
+            const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+            size_t blk = b->chunk_block[c];
+            for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
+                const size_t n = nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK;
+                b->blend_block[blk] = b->blend ? chunk_class(b->blend + v0 + g, n) : b->blend_chunk[c];
+            }
+        }
+    }
     return SKL_OK;
 }
 
@@ -65,8 +79,10 @@ void skl_bind_free_methods(struct skl_bind *b)
 {
     free(b->blend);
     free(b->blend_chunk);
+    free(b->blend_block);
     free(b->cor_centers);
     b->blend = NULL;
     b->blend_chunk = NULL;
+    b->blend_block = NULL;
     b->cor_centers = NULL;
 }

@@ -57,6 +57,7 @@ struct skl_bind {
     float *blend;
     float blend_factor;
     uint8_t *blend_chunk;
+    uint8_t *blend_block; /* n_blocks, the same classes a shared-bone block, or NULL without blocks */
     /* SKL_METHOD_COR (cor.c): centres of rotation, laid out as rest_pos (padded), or NULL before
      * skl_bind_compute_cor. */
     float *cor_centers;

@@ -256,18 +256,86 @@ AVX512_INLINE void dq_normal(const __m512 q[4], __m512 inv2, const __m512 nn[3],
 
 enum { M_LBS, M_DQS, M_BLEND, M_COR };
 
-/* BLEND: each lane's factor (0 = LBS, 1 = DQS); *pure 0 or 1 when every lane in use has that factor, else 2. */
-AVX512_INLINE __m512 blend_factors(const skl_bind *b, const block_ref *r, int *pure)
+/* BLEND: the block's class from the bind (0: every factor 0, 1: every factor 1, 2: mixed), and for a mixed block
+ * each lane's factor, so pure blocks read no factors. */
+AVX512_INLINE __m512 blend_factors(const skl_bind *b, const block_ref *r, size_t blk, int *part)
 {
+    *part = b->blend_block[blk];
+    if (*part != 2) return _mm512_setzero_ps();
     const __mmask16 used = (__mmask16)(r->n >= 16 ? 0xFFFFu : (1u << r->n) - 1u);
-    const __m512 f = b->blend ? _mm512_maskz_loadu_ps(used, b->blend + r->v) : _mm512_set1_ps(b->blend_factor);
-    const __mmask16 zeros = _mm512_mask_cmp_ps_mask(used, f, _mm512_setzero_ps(), _CMP_EQ_OQ);
-    const __mmask16 ones = _mm512_mask_cmp_ps_mask(used, f, _mm512_set1_ps(1.0f), _CMP_EQ_OQ);
-    *pure = zeros == used ? 0 : ones == used ? 1 : 2;
-    return f;
+    return b->blend ? _mm512_maskz_loadu_ps(used, b->blend + r->v) : _mm512_set1_ps(b->blend_factor);
 }
 
-/* The chunk's blocks by method; chunks without blocks go to the AVX2 kernel of the same method. */
+/* One block by one method, known at compile time where this is inlined (M_BLEND here means the mixed case). */
+AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const block_ref *r, const int method,
+                             const int with_normals, const __m512 f)
+{
+    const skl_bind *b = a->bind;
+    float *op = a->out_pos + 3 * r->v, *on = with_normals ? a->out_nrm + 3 * r->v : NULL;
+    __m512 p[3], nn[3];
+    load16(P, b->rest_pos + 3 * r->v, r->n, p);
+    if (with_normals) load16(P, b->rest_nrm + 3 * r->v, r->n, nn);
+    if (method == M_COR) {
+        /* R(q) (p - c) + A c, normals R(q) n (as kernels_blend_avx2.c) */
+        __m512 m[12], q[4], ctr[3], x[3], xr[3], ac[3];
+        cor_blend(a, r, m, q);
+        const __m512 inv2 = dq_inv2(q);
+        load16(P, b->cor_centers + 3 * r->v, r->n, ctr);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) x[e] = _mm512_sub_ps(p[e], ctr[e]);
+        dq_normal(q, inv2, x, xr);
+        lbs_point(m, ctr, ac);
+        store16(P, op, r->n, _mm512_add_ps(xr[0], ac[0]), _mm512_add_ps(xr[1], ac[1]), _mm512_add_ps(xr[2], ac[2]));
+        if (with_normals) {
+            __m512 rn[3];
+            dq_normal(q, inv2, nn, rn);
+            store16(P, on, r->n, rn[0], rn[1], rn[2]);
+        }
+    } else if (method == M_LBS) {
+        __m512 m[12], o[3];
+        lbs_blend(a, r, m);
+        lbs_point(m, p, o);
+        store16(P, op, r->n, o[0], o[1], o[2]);
+        if (with_normals) {
+            lbs_normal(m, nn, o);
+            store16(P, on, r->n, o[0], o[1], o[2]);
+        }
+    } else if (method == M_DQS) {
+        __m512 q[8], o[3];
+        dq_blend(a, r, q);
+        const __m512 inv2 = dq_inv2(q);
+        dq_point(q, inv2, p, o);
+        store16(P, op, r->n, o[0], o[1], o[2]);
+        if (with_normals) {
+            dq_normal(q, inv2, nn, o);
+            store16(P, on, r->n, o[0], o[1], o[2]);
+        }
+    } else {
+        /* f DQS + (1 - f) LBS, as kernels_blend_avx2.c; the mixed normal made unit again. Two passes over the
+         * entries: one pass holding 12 + 8 accumulators and the strongest real parts measured 2x slower (spills). */
+        __m512 m[12], q[8], lp[3], dp[3], o[3];
+        lbs_blend(a, r, m);
+        lbs_point(m, p, lp);
+        dq_blend(a, r, q);
+        const __m512 inv2 = dq_inv2(q);
+        dq_point(q, inv2, p, dp);
+        const __m512 gf = _mm512_sub_ps(_mm512_set1_ps(1.0f), f);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) o[e] = _mm512_fmadd_ps(f, dp[e], _mm512_mul_ps(gf, lp[e]));
+        store16(P, op, r->n, o[0], o[1], o[2]);
+        if (with_normals) {
+            __m512 ln[3], dn[3];
+            lbs_normal(m, nn, ln);
+            dq_normal(q, inv2, nn, dn);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
+                o[e] = _mm512_fmadd_ps(f, dn[e], _mm512_mul_ps(gf, ln[e]));
+            __m512 uy, uz;
+            const __m512 ux = unit_or_zero16(o[0], o[1], o[2], &uy, &uz);
+            store16(P, on, r->n, ux, uy, uz);
+        }
+    }
+}
+
+/* The chunks' blocks by method; chunks without blocks go to the AVX2 kernel of the same method. BLEND takes each
+ * block whose factors are all 0 or all 1 through LBS's or DQS's own code. */
 AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, const int method, const int with_normals)
 {
     const skl_bind *b = a->bind;
@@ -287,71 +355,16 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
             const skl_block *B = b->blocks + blk;
             const block_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first, v0 + g,
                                  nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK};
-            if (method == M_COR) {
-                /* R(q) (p - c) + A c, normals R(q) n (as kernels_blend_avx2.c) */
-                __m512 m[12], q[4], p[3], ctr[3], x[3], xr[3], ac[3];
-                cor_blend(a, &r, m, q);
-                const __m512 inv2 = dq_inv2(q);
-                load16(&P, b->rest_pos + 3 * r.v, r.n, p);
-                load16(&P, b->cor_centers + 3 * r.v, r.n, ctr);
-                _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) x[e] = _mm512_sub_ps(p[e], ctr[e]);
-                dq_normal(q, inv2, x, xr);
-                lbs_point(m, ctr, ac);
-                store16(&P, a->out_pos + 3 * r.v, r.n, _mm512_add_ps(xr[0], ac[0]), _mm512_add_ps(xr[1], ac[1]),
-                        _mm512_add_ps(xr[2], ac[2]));
-                if (with_normals) {
-                    __m512 nn[3], rn[3];
-                    load16(&P, b->rest_nrm + 3 * r.v, r.n, nn);
-                    dq_normal(q, inv2, nn, rn);
-                    store16(&P, a->out_nrm + 3 * r.v, r.n, rn[0], rn[1], rn[2]);
-                }
+            const __m512 zero = _mm512_setzero_ps();
+            if (method != M_BLEND) {
+                one_block(a, &P, &r, method, with_normals, zero);
                 continue;
             }
-            int part = method == M_LBS ? 0 : 1; /* 0: LBS only, 1: DQS only, 2: both, mixed by f */
-            __m512 f = _mm512_setzero_ps();
-            if (method == M_BLEND) f = blend_factors(b, &r, &part);
-            __m512 m[12], q[8], p[3], nn[3], lp[3], dp[3], ln[3], dn[3], inv2 = _mm512_setzero_ps();
-            /* zeroed for the compiler's sake (each part writes what it reads; the dead stores go away) */
-            _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = inv2;
-            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) q[e] = inv2;
-            _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++) nn[e] = lp[e] = dp[e] = ln[e] = dn[e] = inv2;
-            load16(&P, b->rest_pos + 3 * r.v, r.n, p);
-            if (with_normals) load16(&P, b->rest_nrm + 3 * r.v, r.n, nn);
-            /* two passes over the entries when both are needed: one pass holding 12 + 8 accumulators and the
-             * strongest real parts measured 2x slower (register spills) */
-            if (part != 1) {
-                lbs_blend(a, &r, m);
-                lbs_point(m, p, lp);
-                if (with_normals) lbs_normal(m, nn, ln);
-            }
-            if (part != 0) {
-                dq_blend(a, &r, q);
-                inv2 = dq_inv2(q);
-                dq_point(q, inv2, p, dp);
-                if (with_normals) dq_normal(q, inv2, nn, dn);
-            }
-            float *op = a->out_pos + 3 * r.v, *on = with_normals ? a->out_nrm + 3 * r.v : NULL;
-            if (part == 0) {
-                store16(&P, op, r.n, lp[0], lp[1], lp[2]);
-                if (on) store16(&P, on, r.n, ln[0], ln[1], ln[2]);
-            } else if (part == 1) {
-                store16(&P, op, r.n, dp[0], dp[1], dp[2]);
-                if (on) store16(&P, on, r.n, dn[0], dn[1], dn[2]);
-            } else {
-                /* f DQS + (1 - f) LBS, as kernels_blend_avx2.c; the mixed normal made unit again */
-                const __m512 gf = _mm512_sub_ps(_mm512_set1_ps(1.0f), f);
-                __m512 o[3];
-                _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
-                    o[e] = _mm512_fmadd_ps(f, dp[e], _mm512_mul_ps(gf, lp[e]));
-                store16(&P, op, r.n, o[0], o[1], o[2]);
-                if (on) {
-                    _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
-                        o[e] = _mm512_fmadd_ps(f, dn[e], _mm512_mul_ps(gf, ln[e]));
-                    __m512 uy, uz;
-                    const __m512 ux = unit_or_zero16(o[0], o[1], o[2], &uy, &uz);
-                    store16(&P, on, r.n, ux, uy, uz);
-                }
-            }
+            int part;
+            const __m512 f = blend_factors(b, &r, blk, &part);
+            if (part == 0) one_block(a, &P, &r, M_LBS, with_normals, zero);
+            else if (part == 1) one_block(a, &P, &r, M_DQS, with_normals, zero);
+            else one_block(a, &P, &r, M_BLEND, with_normals, f);
         }
     }
 }
