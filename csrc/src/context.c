@@ -13,6 +13,15 @@ static void *alloc_table(size_t floats)
     return aligned_alloc(64, floats * sizeof(float));
 }
 
+static void free_tables(skl_context *ctx)
+{
+    free(ctx->mats);
+    free(ctx->dqs);
+    free(ctx->scales);
+    free(ctx->pair_dqs);
+    free(ctx->bone_scaled);
+}
+
 static uint32_t detect_simd(uint32_t flags)
 {
     if (flags & SKL_CONTEXT_FORCE_SCALAR) return SKL_SIMD_SCALAR;
@@ -43,29 +52,21 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
     ctx->dqs = alloc_table(n_tab * SKL_DQ_FLOATS);
     ctx->scales = alloc_table(n_tab * SKL_MAT_FLOATS);
     ctx->pair_dqs = alloc_table((size_t)SKL_MAX_PAIRS * SKL_PAIR_SCALED_FLOATS);
-    if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs) {
-        free(ctx->mats);
-        free(ctx->dqs);
-        free(ctx->scales);
-        free(ctx->pair_dqs);
+    ctx->bone_scaled = alloc_table(n_tab * SKL_PAIR_SCALED_FLOATS);
+    if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs || !ctx->bone_scaled) {
+        free_tables(ctx);
         free(ctx);
         return SKL_ERR_OUT_OF_MEMORY;
     }
     if (pthread_mutex_init(&ctx->call_lock, NULL) != 0) {
-        free(ctx->mats);
-        free(ctx->dqs);
-        free(ctx->scales);
-        free(ctx->pair_dqs);
+        free_tables(ctx);
         free(ctx);
         return SKL_ERR_THREADS;
     }
     int32_t rc = skl_pool_start(&ctx->pool, n_threads);
     if (rc != SKL_OK) {
         pthread_mutex_destroy(&ctx->call_lock);
-        free(ctx->mats);
-        free(ctx->dqs);
-        free(ctx->scales);
-        free(ctx->pair_dqs);
+        free_tables(ctx);
         free(ctx);
         return rc;
     }
@@ -78,10 +79,7 @@ SKL_API void skl_context_destroy(skl_context *ctx)
     if (!ctx) return;
     skl_pool_stop(&ctx->pool);
     pthread_mutex_destroy(&ctx->call_lock);
-    free(ctx->mats);
-    free(ctx->dqs);
-    free(ctx->scales);
-    free(ctx->pair_dqs);
+    free_tables(ctx);
     free(ctx);
 }
 
@@ -143,7 +141,10 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         int scaled = 0;
         rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
         if (rc != SKL_OK) return rc;
-        if (scaled)
+        if (scaled && avx512) {
+            skl_pose_bones_scaled(ctx->bone_scaled, ctx->dqs, ctx->scales, n_bones);
+            fn = nrm ? skl_dqs_scaled_n_avx512 : skl_dqs_scaled_avx512;
+        } else if (scaled)
             fn = avx2 ? (nrm ? skl_dqs_scaled_n_avx2 : skl_dqs_scaled_avx2)
                       : (nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar);
         else if (avx512)
@@ -155,7 +156,8 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
             else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
         }
     }
-    skl_blend_args args = {{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, out_pos, out_nrm}, NULL, NULL};
+    skl_blend_args args = {
+        {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm}, NULL, NULL};
     if (method == SKL_METHOD_BLEND) {
         /* fn is DQS's kernel (tables filled above); LBS's tables are per bone, cheap */
         skl_pose_lbs(ctx->mats, m, n_bones);

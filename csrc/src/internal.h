@@ -94,6 +94,7 @@ typedef struct skl_kernel_args {
     const float *scales; /* scaled DQS: (n_bones+1) x 16 column layout of each bone's scale matrix SC */
     const float *pair_dqs; /* DQS with bind->pairs: n_pairs x 8, each pair's signed dual quaternion; scaled DQS:
                             * n_pairs x 32 (skl_pose_pairs_scaled) */
+    const float *bone_scaled; /* scaled DQS on AVX-512: (n_bones + 1) x 32 (skl_pose_bones_scaled), else unused */
     float *out_pos;
     float *out_nrm; /* may be NULL */
 } skl_kernel_args;
@@ -128,6 +129,7 @@ struct skl_context {
     float *dqs;    /* (SKL_MAX_BONES + 1) x 8, aligned */
     float *scales; /* (SKL_MAX_BONES + 1) x 16, aligned */
     float *pair_dqs; /* SKL_MAX_PAIRS x SKL_PAIR_SCALED_FLOATS, aligned */
+    float *bone_scaled; /* (SKL_MAX_BONES + 1) x SKL_PAIR_SCALED_FLOATS, aligned (skl_pose_bones_scaled) */
 };
 
 /* pool.c */
@@ -143,6 +145,9 @@ void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bi
 /* Scaled DQS: per pair, 32 floats: the signed real part (4); the signed dual part as an affine map of the rest
  * position, dual(p) = G [p; 1], 4 columns of (w x y z) (16); the bone's SC 3x3 columns, unsigned (3 x 4). */
 void skl_pose_pairs_scaled(float *pair_tab, const float *dqs, const float *scales, const struct skl_bind *bind);
+/* The same rows per bone, unsigned, identity bone included ((n_bones + 1) x 32): the AVX-512 kernel signs them per
+ * lane where a block's vertices have different strongest bones. */
+void skl_pose_bones_scaled(float *tab, const float *dqs, const float *scales, size_t n_bones);
 /* Fills dqs (and scales, for every bone) and sets *any_scaled when some bone needs the scale split. */
 int32_t skl_pose_dqs(float *dqs, float *scales, int *any_scaled, const float *m, const struct skl_bind *bind);
 
@@ -174,6 +179,9 @@ void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+/* DQS with scaled bones: bone_scaled filled, and pair_dqs from skl_pose_pairs_scaled when the bind has pairs */
+void skl_dqs_scaled_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_scaled_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 /* BLEND, unscaled, with the pair tables of skl_blend_avx2 (a is a skl_blend_args): per block LBS, DQS or both */
 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);

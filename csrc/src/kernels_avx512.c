@@ -1,4 +1,4 @@
-/* kernels_avx512.c - AVX-512 LBS, DQS, BLEND and COR on shared-bone blocks (blocks.c): 16 vertices a block, one a lane.
+/* kernels_avx512.c - AVX-512 LBS, DQS (rigid and scaled), BLEND and COR on shared-bone blocks (blocks.c): 16 vertices a block, one a lane.
  * Each entry (a bone of the block) costs one 16-wide FMA for each of the 12 matrix entries (LBS) or 8 dual-quaternion
  * floats (DQS), with the bone's value broadcast straight from the per-call table; then the whole block is
  * transformed as structure of arrays. Chunks the bind left in the slot layout go to the AVX2 kernels, so this file
@@ -124,11 +124,10 @@ AVX512_INLINE void lbs_point(const __m512 m[12], const __m512 p[3], __m512 o[3])
                                  _mm512_fmadd_ps(m[3 + row], p[1], _mm512_fmadd_ps(m[6 + row], p[2], m[9 + row])));
 }
 
-/* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns; unit or zero. */
-AVX512_INLINE void lbs_normal(const __m512 m[12], const __m512 nn[3], __m512 o[3])
+/* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns m[0..2], m[3..5], m[6..8]. */
+AVX512_INLINE void cofactor_normal(const __m512 m[9], const __m512 nn[3], __m512 r[3])
 {
     const __m512 *a0 = m, *a1 = m + 3, *a2 = m + 6;
-    __m512 r[3];
     _Pragma("GCC unroll 16") for (int i = 0; i < 3; i++) {
         const int j = (i + 1) % 3, k = (i + 2) % 3;
         const __m512 c12 = _mm512_fmsub_ps(a1[j], a2[k], _mm512_mul_ps(a1[k], a2[j]));
@@ -136,6 +135,13 @@ AVX512_INLINE void lbs_normal(const __m512 m[12], const __m512 nn[3], __m512 o[3
         const __m512 c01 = _mm512_fmsub_ps(a0[j], a1[k], _mm512_mul_ps(a0[k], a1[j]));
         r[i] = _mm512_fmadd_ps(nn[0], c12, _mm512_fmadd_ps(nn[1], c20, _mm512_mul_ps(nn[2], c01)));
     }
+}
+
+/* LBS's normal: the cofactor normal, unit or zero. */
+AVX512_INLINE void lbs_normal(const __m512 m[12], const __m512 nn[3], __m512 o[3])
+{
+    __m512 r[3];
+    cofactor_normal(m, nn, r);
     o[0] = unit_or_zero16(r[0], r[1], r[2], &o[1], &o[2]);
 }
 
@@ -217,6 +223,57 @@ AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m51
     }
 }
 
+/* Scaled DQS (Blender's scale split, as kernels_avx2.c): each lane's signed real part R and the affine map G of its
+ * dual part, dual = G [p; 1] (G[4 col + e], 4 columns of w x y z), from the scaled pair table (uniform blocks) or the
+ * per-bone rows signed per lane. */
+AVX512_INLINE void scaled_blend(const skl_kernel_args *a, const block_ref *r, __m512 R[4], __m512 G[16])
+{
+    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = zero;
+    _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++) G[e] = zero;
+    const skl_block_entry *E = r->E;
+    if (r->B->uniform) {
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *T = a->pair_dqs + SKL_PAIR_SCALED_FLOATS * E[u].pair;
+            const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), R[e]);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++)
+                G[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), G[e]);
+        }
+        return;
+    }
+    __m512 q0[4] = {zero, zero, zero, zero};
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!E[u].strong) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
+    }
+    for (size_t u = 0; u < r->B->n; u++) {
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * E[u].bone;
+        const __m512 dot = _mm512_add_ps(
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
+            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
+        const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
+        const __m512 w = _mm512_mask_xor_ps(w0, _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ), w0, sign);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), R[e]);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++) G[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), G[e]);
+    }
+}
+
+/* Scaled DQS normals: the blended scale matrix's 3x3 (S[3 col + e]), weights unsigned, from the per-bone rows. */
+AVX512_INLINE void scale_blend(const skl_kernel_args *a, const block_ref *r, __m512 S[9])
+{
+    _Pragma("GCC unroll 16") for (int e = 0; e < 9; e++) S[e] = _mm512_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        const float *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * r->E[u].bone + 20;
+        const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 3; col++)
+            _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
+                S[3 * col + e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 * col + e]), S[3 * col + e]);
+    }
+}
+
 /* 2 / |real|^2 of the blend: the normalisation the formulas below fold in. */
 AVX512_INLINE __m512 dq_inv2(const __m512 q[4])
 {
@@ -254,7 +311,7 @@ AVX512_INLINE void dq_normal(const __m512 q[4], __m512 inv2, const __m512 nn[3],
     o[2] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx)), nz);
 }
 
-enum { M_LBS, M_DQS, M_BLEND, M_COR };
+enum { M_LBS, M_DQS, M_BLEND, M_COR, M_DQS_SCALED };
 
 /* BLEND: the block's class from the bind (0: every factor 0, 1: every factor 1, 2: mixed), and for a mixed block
  * each lane's factor, so pure blocks read no factors. */
@@ -289,6 +346,23 @@ AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const 
             __m512 rn[3];
             dq_normal(q, inv2, nn, rn);
             store16(P, on, r->n, rn[0], rn[1], rn[2]);
+        }
+    } else if (method == M_DQS_SCALED) {
+        __m512 q[8], G[16], o[3];
+        scaled_blend(a, r, q, G);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            q[4 + e] = _mm512_fmadd_ps(G[e], p[0], _mm512_fmadd_ps(G[4 + e], p[1], _mm512_fmadd_ps(G[8 + e], p[2], G[12 + e])));
+        const __m512 inv2 = dq_inv2(q);
+        dq_point(q, inv2, p, o);
+        store16(P, op, r->n, o[0], o[1], o[2]);
+        if (with_normals) {
+            /* cof(S) n, rotated, unit */
+            __m512 S[9], c[3];
+            scale_blend(a, r, S);
+            cofactor_normal(S, nn, c);
+            dq_normal(q, inv2, c, o);
+            o[0] = unit_or_zero16(o[0], o[1], o[2], &o[1], &o[2]);
+            store16(P, on, r->n, o[0], o[1], o[2]);
         }
     } else if (method == M_LBS) {
         __m512 m[12], o[3];
@@ -347,6 +421,7 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
             if (method == M_LBS) (with_normals ? skl_lbs_n_avx2 : skl_lbs_avx2)(a, c, c + 1);
             else if (method == M_DQS) (with_normals ? skl_dqs_n_avx2 : skl_dqs_avx2)(a, c, c + 1);
             else if (method == M_BLEND) (with_normals ? skl_blend_n_avx2 : skl_blend_avx2)(a, c, c + 1);
+            else if (method == M_DQS_SCALED) (with_normals ? skl_dqs_scaled_n_avx2 : skl_dqs_scaled_avx2)(a, c, c + 1);
             else (with_normals ? skl_cor_n_avx2 : skl_cor_avx2)(a, c, c + 1);
             continue;
         }
@@ -373,6 +448,14 @@ AVX512 void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run
 AVX512 void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_LBS, 1); }
 AVX512 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_DQS, 0); }
 AVX512 void skl_dqs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_DQS, 1); }
+AVX512 void skl_dqs_scaled_avx512(const skl_kernel_args *a, size_t c0, size_t c1)
+{
+    run_blocks(a, c0, c1, M_DQS_SCALED, 0);
+}
+AVX512 void skl_dqs_scaled_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1)
+{
+    run_blocks(a, c0, c1, M_DQS_SCALED, 1);
+}
 AVX512 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 0); }
 AVX512 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 1); }
 AVX512 void skl_cor_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_COR, 0); }

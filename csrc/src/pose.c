@@ -324,6 +324,25 @@ void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bi
     }
 }
 
+/* One row of the scaled-DQS tables (SKL_PAIR_SCALED_FLOATS): bone D's dual quaternion and scale matrix C, signed by
+ * s (see internal.h). */
+static void scaled_row(float *o, const float *D, const float *C, double s)
+{
+    const double qw = D[0], qx = D[1], qy = D[2], qz = D[3];
+    for (int e = 0; e < 4; e++) o[e] = (float)(s * D[e]);
+    /* T = SC - I by columns (col 3: SC's translation); 0.5 q (0, T[p;1]) is linear in [p;1]. */
+    for (int col = 0; col < 4; col++) {
+        const double tx = C[4 * col] - (col == 0), ty = C[4 * col + 1] - (col == 1), tz = C[4 * col + 2] - (col == 2);
+        double g[4] = {-0.5 * (qx * tx + qy * ty + qz * tz), 0.5 * (qw * tx + qy * tz - qz * ty),
+                       0.5 * (qw * ty + qz * tx - qx * tz), 0.5 * (qw * tz + qx * ty - qy * tx)};
+        if (col == 3)
+            for (int e = 0; e < 4; e++) g[e] += D[4 + e];
+        for (int e = 0; e < 4; e++) o[4 + 4 * col + e] = (float)(s * g[e]);
+    }
+    for (int col = 0; col < 3; col++)
+        for (int e = 0; e < 4; e++) o[20 + 4 * col + e] = e < 3 ? C[4 * col + e] : 0.0f;
+}
+
 void skl_pose_pairs_scaled(float *pair_tab, const float *dqs, const float *scales, const struct skl_bind *bind)
 {
     for (size_t p = 0; p < bind->n_pairs; p++) {
@@ -331,21 +350,12 @@ void skl_pose_pairs_scaled(float *pair_tab, const float *dqs, const float *scale
         const size_t bj = bind->pair_bones[2 * p + 1];
         const float *D = dqs + SKL_DQ_FLOATS * bj, *C = scales + SKL_MAT_FLOATS * bj;
         const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
-        const double s = d < 0.0f ? -1.0 : 1.0;
-        const double qw = D[0], qx = D[1], qy = D[2], qz = D[3];
-        float *o = pair_tab + SKL_PAIR_SCALED_FLOATS * p;
-        for (int e = 0; e < 4; e++) o[e] = (float)(s * D[e]);
-        /* T = SC - I by columns (col 3: SC's translation); 0.5 q (0, T[p;1]) is linear in [p;1]. */
-        for (int col = 0; col < 4; col++) {
-            const double tx = C[4 * col] - (col == 0), ty = C[4 * col + 1] - (col == 1),
-                         tz = C[4 * col + 2] - (col == 2);
-            double g[4] = {-0.5 * (qx * tx + qy * ty + qz * tz), 0.5 * (qw * tx + qy * tz - qz * ty),
-                           0.5 * (qw * ty + qz * tx - qx * tz), 0.5 * (qw * tz + qx * ty - qy * tx)};
-            if (col == 3)
-                for (int e = 0; e < 4; e++) g[e] += D[4 + e];
-            for (int e = 0; e < 4; e++) o[4 + 4 * col + e] = (float)(s * g[e]);
-        }
-        for (int col = 0; col < 3; col++)
-            for (int e = 0; e < 4; e++) o[20 + 4 * col + e] = e < 3 ? C[4 * col + e] : 0.0f;
+        scaled_row(pair_tab + SKL_PAIR_SCALED_FLOATS * p, D, C, d < 0.0f ? -1.0 : 1.0);
     }
+}
+
+void skl_pose_bones_scaled(float *tab, const float *dqs, const float *scales, size_t n_bones)
+{
+    for (size_t i = 0; i <= n_bones; i++)
+        scaled_row(tab + SKL_PAIR_SCALED_FLOATS * i, dqs + SKL_DQ_FLOATS * i, scales + SKL_MAT_FLOATS * i, 1.0);
 }

@@ -698,10 +698,12 @@ static void test_simd_levels_agree(void)
     float *p[3][2], *nr[3][2];
     for (int l = 0; l < 3; l++)
         for (int t = 0; t < 2; t++) p[l][t] = alloc_out(m.n), nr[l][t] = alloc_out(m.n);
-    for (int method = 0; method < 4; method++) { /* LBS, DQS, BLEND, COR */
+    for (int kind = 0; kind < 5; kind++) { /* LBS, DQS, BLEND, COR, then DQS with scaled bones */
+        const int32_t method = kind == 4 ? SKL_METHOD_DQS : kind;
         random_rigid(mats, 200, 3.0f);
         if (method == SKL_METHOD_LBS) /* LBS takes any affine matrix */
             for (int i = 0; i < 10; i++) mats[12 * i] *= 1.7f, mats[12 * i + 5] *= 0.6f, mats[12 * i + 1] += 0.3f;
+        if (kind == 4) scaled_pose(mats, 200);
         for (int with_n = 0; with_n < 2; with_n++) {
             for (int l = 0; l < 3; l++)
                 for (int t = 0; t < 2; t++) {
@@ -721,7 +723,7 @@ static void test_simd_levels_agree(void)
                     if (with_n) en = fmax(en, fabs(nr[l][0][i] - nr[2][0][i]));
                 }
             CHECK(ep < 1e-5);
-            CHECK(en < 1e-5);
+            CHECK(en < (kind == 4 ? 1e-4 : 1e-5)); /* scaled: a cofactor normal, see test_many_bone_pairs_agree */
         }
     }
     /* vertices at rest (kind 3 with no influence) come back exactly (p holds COR's result: centre = position) */
