@@ -24,13 +24,14 @@
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
-#define N_KINDS 7
+#define N_KINDS 8
 #define KIND_STREAM 4 /* the methods are 0..3 */
 #define KIND_PAINTED 5 /* BLEND with per-vertex factors: 1 where the strongest weight is below 0.5, else 0 */
 #define KIND_REGION 6  /* BLEND with a painted region: 1 on one side of a plane, 0 on the other, a smooth band between */
+#define KIND_SCALED 7  /* DQS on the same poses with one bone stretched 1.2 times along its y: Blender's scale split */
 
 static const char *const kind_names[N_KINDS] = {"LBS", "DQS", "BLEND", "COR", "stream", "BLEND painted",
-                                                "BLEND region"};
+                                                "BLEND region", "DQS scaled"};
 
 typedef struct options {
     size_t n_vertices, n_small;
@@ -183,18 +184,25 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *
     static double t[N_KINDS][MAX_RUNS];
     for (int r = -WARMUP; r < runs; r++) {
         const float *mtx = poses + 12 * m->n_bones * (size_t)((r + WARMUP) % N_POSES);
+        float *stretched = bench_alloc(12 * m->n_bones * sizeof(float));
+        memcpy(stretched, mtx, 12 * m->n_bones * sizeof(float));
+        for (int i = 0; i < 3; i++) stretched[12 * 3 + 4 * i + 1] *= 1.2f; /* bone 3's y column */
         for (int k = 0; k < N_KINDS; k++) {
             const double t0 = bench_now();
             if (k == KIND_STREAM) {
                 bench_stream_run(s);
             } else {
                 const skl_bind *bk = k == KIND_PAINTED ? painted : k == KIND_REGION ? region : b;
-                const int32_t method = k == KIND_PAINTED || k == KIND_REGION ? SKL_METHOD_BLEND : k;
-                const int32_t rc = skl_deform(ctx, bk, method, mtx, m->n_bones, pos, nrm, n);
+                const int32_t method = k == KIND_PAINTED || k == KIND_REGION ? SKL_METHOD_BLEND
+                                       : k == KIND_SCALED                    ? SKL_METHOD_DQS
+                                                                             : k;
+                const int32_t rc =
+                    skl_deform(ctx, bk, method, k == KIND_SCALED ? stretched : mtx, m->n_bones, pos, nrm, n);
                 if (rc != SKL_OK) die_skl("skl_deform", rc);
             }
             if (r >= 0) t[k][r] = 1e3 * (bench_now() - t0);
         }
+        free(stretched);
     }
     row w = {normals, threads, {0}, {0}};
     for (int k = 0; k < N_KINDS; k++) w.median_ms[k] = median_min(t[k], runs, &w.min_ms[k]);
@@ -293,12 +301,12 @@ int main(int argc, char **argv)
             row *w = &rows[n_rows++];
             *w = time_kernels(&m, b, bp, br, nr, ctx[ti], o.threads[ti], poses, o.runs);
             printf("  %-17s %u thr: LBS %.2f  DQS %.2f  BLEND %.2f (%.2f x DQS)  painted %.2f (%.2f)  region %.2f (%.2f)"
-                   "  COR %.2f (%.2f x DQS)  stream %.2f ms\n",
+                   "  COR %.2f (%.2f x DQS)  DQS scaled %.2f (%.2f)  stream %.2f ms\n",
                    nr ? "positions+normals" : "positions", o.threads[ti], w->median_ms[0], w->median_ms[1],
                    w->median_ms[2], w->median_ms[2] / w->median_ms[1], w->median_ms[KIND_PAINTED],
                    w->median_ms[KIND_PAINTED] / w->median_ms[1], w->median_ms[KIND_REGION],
                    w->median_ms[KIND_REGION] / w->median_ms[1], w->median_ms[3], w->median_ms[3] / w->median_ms[1],
-                   w->median_ms[KIND_STREAM]);
+                   w->median_ms[KIND_SCALED], w->median_ms[KIND_SCALED] / w->median_ms[1], w->median_ms[KIND_STREAM]);
         }
         skl_bind_destroy(b);
         skl_bind_destroy(bp);
@@ -320,7 +328,9 @@ int main(int argc, char **argv)
                "strongest weight is below 0.5 (%.1f%% of them, scattered: the worst case for per-vertex factors), 0 "
                "elsewhere; BLEND region: a region as a rigger paints one, factor 1 above the middle of the mesh's "
                "tallest axis (%.1f%% of the vertices), 0 below, a smooth band of 5%% of the height between (%.1f%% "
-               "of the vertices). Median of %d rounds after %d warm-up rounds, the seven cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
+               "of the vertices); DQS scaled: DQS on the same poses with one bone stretched 1.2 times along its y axis, so "
+               "every vertex takes Blender's scale split (as a stretchy rig does). Median of %d rounds after %d "
+               "warm-up rounds, the eight cases round-robin. \"of stream\" = streaming-reference time / kernel time (the "
                "reference moves the bind's bytes; COR reads 12 bytes a vertex more, its centres).\n\n",
             date, sysconf(_SC_NPROCESSORS_ONLN), load[0], load[1], m.description, m.n_vertices, m.n_bones, n_tri,
             100.0 * (double)n_painted / (double)m.n_vertices, 100.0 * (double)n_region_dqs / (double)m.n_vertices,

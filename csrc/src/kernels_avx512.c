@@ -103,6 +103,18 @@ typedef struct block_ref {
     size_t n;       /* lanes in use (1..16) */
 } block_ref;
 
+/* acc[e] += w * T[e] for e < n, T[e] broadcast from memory (one FMA with an embedded broadcast each). */
+AVX512_INLINE void fma_row(__m512 *acc, const int n, const __m512 w, const float *T)
+{
+    _Pragma("GCC unroll 16") for (int e = 0; e < n; e++) acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), acc[e]);
+}
+
+/* The LBS columns of table M (4 columns of 4 floats) into m (4 columns of 3). */
+AVX512_INLINE void fma_columns(__m512 m[12], const __m512 w, const float *M)
+{
+    _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++) fma_row(m + 3 * col, 3, w, M + 4 * col);
+}
+
 /* LBS: the blended 3x4 matrix of each lane. m[0..2] column 0 xyz, m[3..5] column 1, m[6..8] column 2, m[9..11]
  * translation. One FMA an entry and matrix value, the value broadcast from the per-call table. */
 AVX512_INLINE void lbs_blend(const skl_kernel_args *a, const block_ref *r, __m512 m[12])
@@ -110,10 +122,7 @@ AVX512_INLINE void lbs_blend(const skl_kernel_args *a, const block_ref *r, __m51
     _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = _mm512_setzero_ps();
     for (size_t u = 0; u < r->B->n; u++) {
         const float *M = a->mats + SKL_MAT_FLOATS * r->E[u].bone;
-        const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
-            _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
-                m[3 * col + row] = _mm512_fmadd_ps(w, _mm512_set1_ps(M[4 * col + row]), m[3 * col + row]);
+        fma_columns(m, _mm512_load_ps(r->W + SKL_BLOCK * u), M);
     }
 }
 
@@ -145,42 +154,49 @@ AVX512_INLINE void lbs_normal(const __m512 m[12], const __m512 nn[3], __m512 o[3
     o[0] = unit_or_zero16(r[0], r[1], r[2], &o[1], &o[2]);
 }
 
+/* Blocks whose vertices have different strongest bones sign each entry per lane: q0 is each lane's strongest bone's
+ * real part (from the unsigned table), and an entry's weight flips where its real part's dot with q0 is negative,
+ * the dot summed (0+2)+(1+3) as skl_pose_pairs and the other kernels do. */
+AVX512_INLINE void strongest_real(const skl_kernel_args *a, const block_ref *r, __m512 q0[4])
+{
+    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q0[e] = _mm512_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!r->E[u].strong) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * r->E[u].bone;
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            q0[e] = _mm512_mask_mov_ps(q0[e], r->E[u].strong, _mm512_set1_ps(D[e]));
+    }
+}
+
+AVX512_INLINE __m512 signed_weight(const float *D, const __m512 q0[4], __m512 w)
+{
+    const __m512 dot = _mm512_add_ps(
+        _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
+        _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
+    return _mm512_mask_xor_ps(w, _mm512_cmp_ps_mask(dot, _mm512_setzero_ps(), _CMP_LT_OQ), w, _mm512_set1_ps(-0.0f));
+}
+
 /* DQS: the blended dual quaternion of each lane (acc: real w x y z, dual w x y z), each entry signed against the
  * lane's strongest bone. */
 AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512 acc[8])
 {
-    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    const __m512 zero = _mm512_setzero_ps();
     _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = zero;
     const skl_block_entry *E = r->E;
     if (r->B->uniform) {
         /* one strongest bone for all lanes: each entry's pair is already signed against it */
         for (size_t u = 0; u < r->B->n; u++) {
             const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
-            const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
-                acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), acc[e]);
+            fma_row(acc, 8, _mm512_load_ps(r->W + SKL_BLOCK * u), D);
         }
         return;
     }
-    /* each lane's strongest real part, then each entry signed per lane against it, with the dot summed
-     * (0+2)+(1+3) as skl_pose_pairs and the other kernels do */
-    __m512 q0[4] = {zero, zero, zero, zero};
-    for (size_t u = 0; u < r->B->n; u++) {
-        if (!E[u].strong) continue;
-        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
-            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
-    }
+    __m512 q0[4];
+    strongest_real(a, r, q0);
     for (size_t u = 0; u < r->B->n; u++) {
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-        const __m512 dot = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
-        const __mmask16 neg = _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ);
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        const __m512 w = _mm512_mask_xor_ps(w0, neg, w0, sign);
-        _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
-            acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), acc[e]);
+        fma_row(acc, 8, signed_weight(D, q0, w0), D);
     }
 }
 
@@ -188,7 +204,7 @@ AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512
  * blocks read both from the COR pair table (skl_pose_cor_pairs). */
 AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m512 m[12], __m512 q[4])
 {
-    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    const __m512 zero = _mm512_setzero_ps();
     _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = zero;
     _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = zero;
     const skl_block_entry *E = r->E;
@@ -196,30 +212,18 @@ AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m51
         for (size_t u = 0; u < r->B->n; u++) {
             const float *T = a->pair_dqs + SKL_COR_PAIR_FLOATS * E[u].pair;
             const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-            _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), q[e]);
-            _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++)
-                m[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), m[e]);
+            fma_row(q, 4, w, T);
+            fma_row(m, 12, w, T + 4); /* packed xyz columns */
         }
         return;
     }
-    __m512 q0[4] = {zero, zero, zero, zero};
-    for (size_t u = 0; u < r->B->n; u++) {
-        if (!E[u].strong) continue;
-        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
-            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
-    }
+    __m512 q0[4];
+    strongest_real(a, r, q0);
     for (size_t u = 0; u < r->B->n; u++) {
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *M = a->mats + SKL_MAT_FLOATS * E[u].bone;
-        const __m512 dot = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        const __m512 w = _mm512_mask_xor_ps(w0, _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ), w0, sign);
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(D[e]), q[e]);
-        _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
-            _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
-                m[3 * col + row] = _mm512_fmadd_ps(w0, _mm512_set1_ps(M[4 * col + row]), m[3 * col + row]);
+        fma_row(q, 4, signed_weight(D, q0, w0), D);
+        fma_columns(m, w0, M);
     }
 }
 
@@ -228,7 +232,7 @@ AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m51
  * per-bone rows signed per lane. */
 AVX512_INLINE void scaled_blend(const skl_kernel_args *a, const block_ref *r, __m512 R[4], __m512 G[16])
 {
-    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    const __m512 zero = _mm512_setzero_ps();
     _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = zero;
     _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++) G[e] = zero;
     const skl_block_entry *E = r->E;
@@ -236,28 +240,19 @@ AVX512_INLINE void scaled_blend(const skl_kernel_args *a, const block_ref *r, __
         for (size_t u = 0; u < r->B->n; u++) {
             const float *T = a->pair_dqs + SKL_PAIR_SCALED_FLOATS * E[u].pair;
             const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-            _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), R[e]);
-            _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++)
-                G[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), G[e]);
+            fma_row(R, 4, w, T);
+            fma_row(G, 16, w, T + 4);
         }
         return;
     }
-    __m512 q0[4] = {zero, zero, zero, zero};
-    for (size_t u = 0; u < r->B->n; u++) {
-        if (!E[u].strong) continue;
-        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
-            q0[e] = _mm512_mask_mov_ps(q0[e], E[u].strong, _mm512_set1_ps(D[e]));
-    }
+    __m512 q0[4];
+    strongest_real(a, r, q0);
     for (size_t u = 0; u < r->B->n; u++) {
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * E[u].bone;
-        const __m512 dot = _mm512_add_ps(
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[0]), q0[0]), _mm512_mul_ps(_mm512_set1_ps(D[2]), q0[2])),
-            _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(D[1]), q0[1]), _mm512_mul_ps(_mm512_set1_ps(D[3]), q0[3])));
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        const __m512 w = _mm512_mask_xor_ps(w0, _mm512_cmp_ps_mask(dot, zero, _CMP_LT_OQ), w0, sign);
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) R[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), R[e]);
-        _Pragma("GCC unroll 16") for (int e = 0; e < 16; e++) G[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 + e]), G[e]);
+        const __m512 w = signed_weight(D, q0, w0);
+        fma_row(R, 4, w, T);
+        fma_row(G, 16, w, T + 4);
     }
 }
 
@@ -268,9 +263,7 @@ AVX512_INLINE void scale_blend(const skl_kernel_args *a, const block_ref *r, __m
     for (size_t u = 0; u < r->B->n; u++) {
         const float *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * r->E[u].bone + 20;
         const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        _Pragma("GCC unroll 16") for (int col = 0; col < 3; col++)
-            _Pragma("GCC unroll 16") for (int e = 0; e < 3; e++)
-                S[3 * col + e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[4 * col + e]), S[3 * col + e]);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 3; col++) fma_row(S + 3 * col, 3, w, T + 4 * col);
     }
 }
 
