@@ -92,7 +92,7 @@ typedef enum skl_method {
 /* SIMD levels reported by skl_context_simd(). */
 #define SKL_SIMD_SCALAR 0u
 #define SKL_SIMD_AVX2 1u
-#define SKL_SIMD_AVX512 2u /* AVX-512 LBS and DQS on shared-bone blocks; the other methods use the AVX2 kernels */
+#define SKL_SIMD_AVX512 2u /* AVX-512 kernels on shared-bone blocks (every method); AVX2 where a chunk has none */
 
 typedef struct skl_context skl_context;
 typedef struct skl_bind skl_bind;
@@ -172,8 +172,9 @@ SKL_API size_t skl_bind_influence_count(const skl_bind *bind);
 SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind);
 /* The bytes one LBS or DQS deform on the default kernels reads from the bind (its kernel layout): what a streaming
  * reference should copy. On a CPU with AVX-512 (unless SKINLAB_SIMD=avx2 or =scalar when the bind was made) the bind
- * also holds shared-bone blocks, read in place of the slot layout of the chunks they cover. Not counted: the bind's second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's
- * centres (4 and 12 bytes a vertex when present). */
+ * also holds shared-bone blocks, read in place of the slot layout of the chunks they cover. Not counted: the bind's
+ * second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's centres (4 and 12 bytes
+ * a vertex when present). */
 SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
 
 /* Deforms the bound mesh by one pose.

@@ -1,4 +1,4 @@
-/* blocks.c - shared-bone blocks for the AVX-512 LBS and DQS kernels, built from the slot layout at bind time.
+/* blocks.c - shared-bone blocks for the AVX-512 kernels, built from the slot layout at bind time.
  * Neighbouring vertices mostly share their bones. A block takes 16 consecutive vertices of a chunk and lists the
  * union of their bones once, ascending, with a weight for each of the 16 lanes (0 where a lane lacks the bone), so
  * the kernel loads each bone's matrix once per block and blends 16 vertices with one FMA an entry: a few

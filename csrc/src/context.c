@@ -171,7 +171,7 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
             args.dqs = fn;
             fn = avx512 ? (nrm ? skl_blend_n_avx512 : skl_blend_avx512) : (nrm ? skl_blend_n_avx2 : skl_blend_avx2);
         } else {
-            args.lbs = avx2 ? (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2) : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
+            args.lbs = avx2 ? lbs_fast : (nrm ? skl_lbs_n_scalar : skl_lbs_scalar);
             args.dqs = fn;
             fn = skl_blend_chunks;
         }

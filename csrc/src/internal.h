@@ -61,7 +61,7 @@ struct skl_bind {
     /* SKL_METHOD_COR (cor.c): centres of rotation, laid out as rest_pos (padded), or NULL before
      * skl_bind_compute_cor. */
     float *cor_centers;
-    /* Shared-bone blocks (blocks.c) for the AVX-512 LBS and DQS kernels, or all NULL. A block is 16 consecutive
+    /* Shared-bone blocks (blocks.c) for the AVX-512 kernels, or all NULL. A block is 16 consecutive
      * vertices of a chunk, one a lane; its entries are the union of their bones, ascending, each with 16 weights
      * (0 for a lane without that bone), so one bone's matrix is loaded once for 16 vertices. Chunks whose vertices
      * share too few bones keep to the slot layout (chunk_block[c] == SKL_NO_BLOCK). */

@@ -100,9 +100,9 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
     /* Long contiguous ranges: a thread streaming its own stretch of memory keeps the prefetchers and DRAM pages
      * busy, where interleaved short tasks measured up to 2x slower once the kernels were memory-bound. A few
      * ranges a thread are left for load balancing. */
-    size_t task = n_chunks / ((size_t)SKL_TASKS_PER_THREAD * pool->n_threads);
-    pool->task = task > SKL_MIN_TASK_CHUNKS ? task : SKL_MIN_TASK_CHUNKS;
+    const size_t task = n_chunks / ((size_t)SKL_TASKS_PER_THREAD * pool->n_threads);
     pthread_mutex_lock(&pool->mutex);
+    pool->task = task > SKL_MIN_TASK_CHUNKS ? task : SKL_MIN_TASK_CHUNKS;
     pool->fn = fn;
     pool->args = args;
     pool->n_chunks = n_chunks;
