@@ -103,16 +103,22 @@ typedef struct block_ref {
     size_t n;       /* lanes in use (1..16) */
 } block_ref;
 
-/* acc[e] += w * T[e] for e < n, T[e] broadcast from memory (one FMA with an embedded broadcast each). */
-AVX512_INLINE void fma_row(__m512 *acc, const int n, const __m512 w, const float *T)
-{
-    _Pragma("GCC unroll 16") for (int e = 0; e < n; e++) acc[e] = _mm512_fmadd_ps(w, _mm512_set1_ps(T[e]), acc[e]);
-}
+/* acc[e] += w * T[e] for e < n, T[e] broadcast from memory (one FMA with an embedded broadcast each). A macro, so
+ * that n is a constant where the loop is unrolled: as an inline function taking n, the unrolled loop kept its
+ * exit tests and BLEND measured 10-20% slower. */
+#define FMA_ROW(acc, n, w, T)                                                                                      \
+    do {                                                                                                           \
+        const __m512 w_ = (w);                                                                                     \
+        _Pragma("GCC unroll 16") for (int e_ = 0; e_ < (n); e_++)                                                  \
+            (acc)[e_] = _mm512_fmadd_ps(w_, _mm512_set1_ps((T)[e_]), (acc)[e_]);                                   \
+    } while (0)
 
 /* The LBS columns of table M (4 columns of 4 floats) into m (4 columns of 3). */
 AVX512_INLINE void fma_columns(__m512 m[12], const __m512 w, const float *M)
 {
-    _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++) fma_row(m + 3 * col, 3, w, M + 4 * col);
+    _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
+        _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
+            m[3 * col + row] = _mm512_fmadd_ps(w, _mm512_set1_ps(M[4 * col + row]), m[3 * col + row]);
 }
 
 /* LBS: the blended 3x4 matrix of each lane. m[0..2] column 0 xyz, m[3..5] column 1, m[6..8] column 2, m[9..11]
@@ -187,7 +193,7 @@ AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512
         /* one strongest bone for all lanes: each entry's pair is already signed against it */
         for (size_t u = 0; u < r->B->n; u++) {
             const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
-            fma_row(acc, 8, _mm512_load_ps(r->W + SKL_BLOCK * u), D);
+            FMA_ROW(acc, 8, _mm512_load_ps(r->W + SKL_BLOCK * u), D);
         }
         return;
     }
@@ -196,7 +202,7 @@ AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512
     for (size_t u = 0; u < r->B->n; u++) {
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        fma_row(acc, 8, signed_weight(D, q0, w0), D);
+        FMA_ROW(acc, 8, signed_weight(D, q0, w0), D);
     }
 }
 
@@ -212,8 +218,8 @@ AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m51
         for (size_t u = 0; u < r->B->n; u++) {
             const float *T = a->pair_dqs + SKL_COR_PAIR_FLOATS * E[u].pair;
             const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-            fma_row(q, 4, w, T);
-            fma_row(m, 12, w, T + 4); /* packed xyz columns */
+            FMA_ROW(q, 4, w, T);
+            FMA_ROW(m, 12, w, T + 4); /* packed xyz columns */
         }
         return;
     }
@@ -222,7 +228,7 @@ AVX512_INLINE void cor_blend(const skl_kernel_args *a, const block_ref *r, __m51
     for (size_t u = 0; u < r->B->n; u++) {
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *M = a->mats + SKL_MAT_FLOATS * E[u].bone;
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        fma_row(q, 4, signed_weight(D, q0, w0), D);
+        FMA_ROW(q, 4, signed_weight(D, q0, w0), D);
         fma_columns(m, w0, M);
     }
 }
@@ -240,8 +246,8 @@ AVX512_INLINE void scaled_blend(const skl_kernel_args *a, const block_ref *r, __
         for (size_t u = 0; u < r->B->n; u++) {
             const float *T = a->pair_dqs + SKL_PAIR_SCALED_FLOATS * E[u].pair;
             const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-            fma_row(R, 4, w, T);
-            fma_row(G, 16, w, T + 4);
+            FMA_ROW(R, 4, w, T);
+            FMA_ROW(G, 16, w, T + 4);
         }
         return;
     }
@@ -251,8 +257,8 @@ AVX512_INLINE void scaled_blend(const skl_kernel_args *a, const block_ref *r, __
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone, *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * E[u].bone;
         const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
         const __m512 w = signed_weight(D, q0, w0);
-        fma_row(R, 4, w, T);
-        fma_row(G, 16, w, T + 4);
+        FMA_ROW(R, 4, w, T);
+        FMA_ROW(G, 16, w, T + 4);
     }
 }
 
@@ -263,7 +269,7 @@ AVX512_INLINE void scale_blend(const skl_kernel_args *a, const block_ref *r, __m
     for (size_t u = 0; u < r->B->n; u++) {
         const float *T = a->bone_scaled + SKL_PAIR_SCALED_FLOATS * r->E[u].bone + 20;
         const __m512 w = _mm512_load_ps(r->W + SKL_BLOCK * u);
-        _Pragma("GCC unroll 16") for (int col = 0; col < 3; col++) fma_row(S + 3 * col, 3, w, T + 4 * col);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 3; col++) FMA_ROW(S + 3 * col, 3, w, T + 4 * col);
     }
 }
 
