@@ -76,7 +76,7 @@ typedef enum skl_method {
      * 1 = DQS; ufbx's BLENDED_DQ_LINEAR, Maya's Weight Blended); unit normals mixed the same way, then unit length.
      * A run of 64 vertices (by index, from 0; of 16 on the AVX-512 kernels' blocks) whose factors are all 0, or all 1,
      * is LBS's or DQS's own result at that method's cost; elsewhere b = 0 or 1 agrees with LBS or DQS to float
-     * rounding, and a mixed run costs about LBS plus DQS (1.5 times DQS, measured on AVX-512). */
+     * rounding, and a mixed run costs about LBS plus DQS (1.5-2.4 times DQS, measured on AVX-512). */
     SKL_METHOD_BLEND = 2,
     /* Optimized Centers of Rotation (Le and Hodgins, SIGGRAPH 2016): p' = R(q) (p - c) + sum_j w_j M_j c, with c the
      * vertex's centre from skl_bind_compute_cor and q the normalised blend of the bones' rotation quaternions (each
