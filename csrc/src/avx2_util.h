@@ -1,5 +1,5 @@
-/* avx2_util.h - the small AVX2/FMA helpers both AVX2 kernel files use: stores of 3 floats and in-register
- * transposes. Only functions with the target attribute use AVX2, so the library still loads on a CPU without it. */
+/* avx2_util.h - the small AVX2/FMA helpers both AVX2 kernel files use: stores of 3 floats, in-register
+ * transposes, and the DQS point and rotation formulas. Only functions with the target attribute use AVX2, so the library still loads on a CPU without it. */
 #ifndef SKINLAB_AVX2_UTIL_H
 #define SKINLAB_AVX2_UTIL_H
 
@@ -69,6 +69,38 @@ AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, in
     } else {
         for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
     }
+}
+
+/* x + inv2 v x (v x x + w x), lane-wise: the rotation by the unnormalised quaternion (W, X, Y, Z). */
+AVX2_INLINE void rotate8(__m256 W, __m256 X, __m256 Y, __m256 Z, __m256 inv2, __m256 *x, __m256 *y, __m256 *z) {
+    const __m256 tx = _mm256_fmadd_ps(W, *x, _mm256_fmsub_ps(Y, *z, _mm256_mul_ps(Z, *y)));
+    const __m256 ty = _mm256_fmadd_ps(W, *y, _mm256_fmsub_ps(Z, *x, _mm256_mul_ps(X, *z)));
+    const __m256 tz = _mm256_fmadd_ps(W, *z, _mm256_fmsub_ps(X, *y, _mm256_mul_ps(Y, *x)));
+    *x = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty)), *x);
+    *y = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz)), *y);
+    *z = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx)), *z);
+}
+
+/* 2 / |q|^2 of an unnormalised real part: the normalisation the DQS formulas fold in. */
+AVX2_INLINE __m256 dq_inv2_8(__m256 W, __m256 X, __m256 Y, __m256 Z) {
+    const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
+    return _mm256_div_ps(_mm256_set1_ps(2.0f), _mm256_max_ps(l2, _mm256_set1_ps(1e-30f)));
+}
+
+/* DQS of a point by the blended dual quaternion q = (W X Y Z | EW EX EY EZ), lane-wise:
+ * p' = p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v. */
+AVX2_INLINE void dq_point8(const __m256 q[8], __m256 inv2, __m256 px, __m256 py, __m256 pz, __m256 *ox, __m256 *oy,
+                           __m256 *oz) {
+    const __m256 W = q[0], X = q[1], Y = q[2], Z = q[3], EW = q[4], EX = q[5], EY = q[6], EZ = q[7];
+    const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
+    const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
+    const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
+    const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
+    const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
+    const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
+    *ox = _mm256_fmadd_ps(inv2, rx, px);
+    *oy = _mm256_fmadd_ps(inv2, ry, py);
+    *oz = _mm256_fmadd_ps(inv2, rz, pz);
 }
 
 /* Unit vector or zero, as store_unit in the scalar kernels: scale by the largest component, then normalise (true

@@ -117,7 +117,6 @@ AVX2_INLINE void load_half(const float *dqs, const uint16_t *idx, int off, __m25
 AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
     const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
-    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         const float *wc = b->weights + b->chunk_base[c];
@@ -165,36 +164,17 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
                     for (int e = 0; e < 4; e++) acc[4 + e] = _mm256_fmadd_ps(ws, d[e], acc[4 + e]);
                 }
             }
-            const __m256 W = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
-            const __m256 EW = acc[4], EX = acc[5], EY = acc[6], EZ = acc[7];
-            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
-            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+            const __m256 inv2 = dq_inv2_8(acc[0], acc[1], acc[2], acc[3]);
             const size_t v = v0 + g;
-            __m256 px, py, pz;
+            __m256 px, py, pz, ox, oy, oz;
             load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
-            /* p' = p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v */
-            const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
-            const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
-            const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
-            const __m256 rx =
-                _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
-            const __m256 ry =
-                _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
-            const __m256 rz =
-                _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
-            store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
-                       _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
+            dq_point8(acc, inv2, px, py, pz, &ox, &oy, &oz);
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
             if (with_normals) {
                 __m256 nx, ny, nz;
                 load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
-                const __m256 tx = _mm256_fmadd_ps(W, nx, _mm256_fmsub_ps(Y, nz, _mm256_mul_ps(Z, ny)));
-                const __m256 ty = _mm256_fmadd_ps(W, ny, _mm256_fmsub_ps(Z, nx, _mm256_mul_ps(X, nz)));
-                const __m256 tz = _mm256_fmadd_ps(W, nz, _mm256_fmsub_ps(X, ny, _mm256_mul_ps(Y, nx)));
-                const __m256 sx = _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty));
-                const __m256 sy = _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz));
-                const __m256 sz = _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx));
-                store_soa3(a->out_nrm + 3 * v, _mm256_fmadd_ps(inv2, sx, nx), _mm256_fmadd_ps(inv2, sy, ny),
-                           _mm256_fmadd_ps(inv2, sz, nz), ng, g + 8 < nv);
+                rotate8(acc[0], acc[1], acc[2], acc[3], inv2, &nx, &ny, &nz);
+                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng, g + 8 < nv);
             }
         }
     }
@@ -233,7 +213,7 @@ AVX2_INLINE __m256 signed_slot(const skl_kernel_args *a, const uint16_t *bo, con
  * SC, then the blended rotation. 8 vertices a lane; the SC columns are transposed in registers. */
 AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
-    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f), half = _mm256_set1_ps(0.5f);
+    const __m256 half = _mm256_set1_ps(0.5f);
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         const float *wc = b->weights + b->chunk_base[c];
@@ -331,21 +311,10 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
                     }
                 }
             }
-            const __m256 W = acc[0], X = acc[1], Y = acc[2], Z = acc[3];
-            const __m256 EW = acc[4], EX = acc[5], EY = acc[6], EZ = acc[7];
-            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
-            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
-            const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
-            const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
-            const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
-            const __m256 rx =
-                _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
-            const __m256 ry =
-                _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
-            const __m256 rz =
-                _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
-            store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(inv2, rx, px), _mm256_fmadd_ps(inv2, ry, py),
-                       _mm256_fmadd_ps(inv2, rz, pz), ng, g + 8 < nv);
+            const __m256 inv2 = dq_inv2_8(acc[0], acc[1], acc[2], acc[3]);
+            __m256 ox, oy, oz;
+            dq_point8(acc, inv2, px, py, pz, &ox, &oy, &oz);
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
             if (with_normals) {
                 __m256 nx, ny, nz;
                 load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
@@ -363,14 +332,10 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
                 const __m256 cy = _mm256_fmadd_ps(nx, c12y, _mm256_fmadd_ps(ny, c20y, _mm256_mul_ps(nz, c01y)));
                 const __m256 cz = _mm256_fmadd_ps(nx, c12z, _mm256_fmadd_ps(ny, c20z, _mm256_mul_ps(nz, c01z)));
                 /* rotate: c + inv2 v x (v x c + w c) */
-                const __m256 tx = _mm256_fmadd_ps(W, cx, _mm256_fmsub_ps(Y, cz, _mm256_mul_ps(Z, cy)));
-                const __m256 ty = _mm256_fmadd_ps(W, cy, _mm256_fmsub_ps(Z, cx, _mm256_mul_ps(X, cz)));
-                const __m256 tz = _mm256_fmadd_ps(W, cz, _mm256_fmsub_ps(X, cy, _mm256_mul_ps(Y, cx)));
-                const __m256 ox = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty)), cx);
-                const __m256 oy = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz)), cy);
-                const __m256 oz = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx)), cz);
+                __m256 rx = cx, ry = cy, rz = cz;
+                rotate8(acc[0], acc[1], acc[2], acc[3], inv2, &rx, &ry, &rz);
                 __m256 uny, unz;
-                const __m256 unx = unit_or_zero8(ox, oy, oz, &uny, &unz);
+                const __m256 unx = unit_or_zero8(rx, ry, rz, &uny, &unz);
                 store_soa3(a->out_nrm + 3 * v, unx, uny, unz, ng, g + 8 < nv);
             }
         }

@@ -6,19 +6,8 @@
 #include "internal.h"
 #include "avx2_util.h"
 
-/* x + inv2 v x (v x x + w x), lane-wise: the rotation by the unnormalised quaternion (W, X, Y, Z). */
-AVX2_INLINE void rotate8(__m256 W, __m256 X, __m256 Y, __m256 Z, __m256 inv2, __m256 *x, __m256 *y, __m256 *z) {
-    const __m256 tx = _mm256_fmadd_ps(W, *x, _mm256_fmsub_ps(Y, *z, _mm256_mul_ps(Z, *y)));
-    const __m256 ty = _mm256_fmadd_ps(W, *y, _mm256_fmsub_ps(Z, *x, _mm256_mul_ps(X, *z)));
-    const __m256 tz = _mm256_fmadd_ps(W, *z, _mm256_fmsub_ps(X, *y, _mm256_mul_ps(Y, *x)));
-    *x = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Y, tz, _mm256_mul_ps(Z, ty)), *x);
-    *y = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(Z, tx, _mm256_mul_ps(X, tz)), *y);
-    *z = _mm256_fmadd_ps(inv2, _mm256_fmsub_ps(X, ty, _mm256_mul_ps(Y, tx)), *z);
-}
-
 AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
-    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
     const float *tab = a->pair_dqs;
     for (size_t c = c0; c < c1; c++) {
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
@@ -42,8 +31,7 @@ AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             transpose8(R0); /* q (w x y z), column 0 (x y z), column 1 x */
             transpose8(R1); /* column 1 (y z), column 2 (x y z), column 3 (x y z) */
             const __m256 W = R0[0], X = R0[1], Y = R0[2], Z = R0[3];
-            const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
-            const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+            const __m256 inv2 = dq_inv2_8(W, X, Y, Z);
             const size_t v = v0 + g;
             __m256 px, py, pz, cx, cy, cz;
             load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
@@ -73,7 +61,7 @@ AVX2 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { cor_c
  * (cofactor) and DQS normals mixed, then unit length. */
 AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *tab, const int with_normals) {
     const skl_bind *b = a->bind;
-    const __m256 two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f), one = _mm256_set1_ps(1.0f);
+    const __m256 one = _mm256_set1_ps(1.0f);
     const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
     const float *wc = b->weights + b->chunk_base[c];
     const uint16_t *pc = b->pairs + b->chunk_base[c];
@@ -96,21 +84,12 @@ AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *ta
         transpose8(R0); /* real (w x y z) | dual (w x y z) */
         transpose8(R1); /* column 0 | column 1 */
         transpose8(R2); /* column 2 | column 3 */
-        const __m256 W = R0[0], X = R0[1], Y = R0[2], Z = R0[3], EW = R0[4], EX = R0[5], EY = R0[6], EZ = R0[7];
-        const __m256 l2 = _mm256_fmadd_ps(Z, Z, _mm256_fmadd_ps(Y, Y, _mm256_fmadd_ps(X, X, _mm256_mul_ps(W, W))));
-        const __m256 inv2 = _mm256_div_ps(two, _mm256_max_ps(l2, tiny));
+        const __m256 W = R0[0], X = R0[1], Y = R0[2], Z = R0[3];
+        const __m256 inv2 = dq_inv2_8(W, X, Y, Z);
         const size_t v = v0 + g;
-        __m256 px, py, pz;
+        __m256 px, py, pz, dx, dy, dz;
         load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
-        /* DQS: p + inv2 (v x u + w e_v - e_w v), u = v x p + w p + e_v (as kernels_avx2.c) */
-        const __m256 ux = _mm256_add_ps(_mm256_fmadd_ps(W, px, _mm256_fmsub_ps(Y, pz, _mm256_mul_ps(Z, py))), EX);
-        const __m256 uy = _mm256_add_ps(_mm256_fmadd_ps(W, py, _mm256_fmsub_ps(Z, px, _mm256_mul_ps(X, pz))), EY);
-        const __m256 uz = _mm256_add_ps(_mm256_fmadd_ps(W, pz, _mm256_fmsub_ps(X, py, _mm256_mul_ps(Y, px))), EZ);
-        const __m256 rx = _mm256_fmsub_ps(W, EX, _mm256_fmsub_ps(EW, X, _mm256_fmsub_ps(Y, uz, _mm256_mul_ps(Z, uy))));
-        const __m256 ry = _mm256_fmsub_ps(W, EY, _mm256_fmsub_ps(EW, Y, _mm256_fmsub_ps(Z, ux, _mm256_mul_ps(X, uz))));
-        const __m256 rz = _mm256_fmsub_ps(W, EZ, _mm256_fmsub_ps(EW, Z, _mm256_fmsub_ps(X, uy, _mm256_mul_ps(Y, ux))));
-        const __m256 dx = _mm256_fmadd_ps(inv2, rx, px), dy = _mm256_fmadd_ps(inv2, ry, py),
-                     dz = _mm256_fmadd_ps(inv2, rz, pz);
+        dq_point8(R0, inv2, px, py, pz, &dx, &dy, &dz);
         /* LBS: A p */
         const __m256 lx = _mm256_fmadd_ps(R1[0], px, _mm256_fmadd_ps(R1[4], py, _mm256_fmadd_ps(R2[0], pz, R2[4])));
         const __m256 ly = _mm256_fmadd_ps(R1[1], px, _mm256_fmadd_ps(R1[5], py, _mm256_fmadd_ps(R2[1], pz, R2[5])));

@@ -28,9 +28,30 @@ static int g_passed, g_failed, g_current_failed;
         }                                                                                                          \
     } while (0)
 
-/* Each test program defines it: puts shared state (the random generator) back to its start, so that a test's data
- * do not depend on which tests ran before it. */
-static void test_setup(void);
+/* A small fixed-seed generator (xorshift32). Each program defines TEST_SEED before including this file; every test
+ * starts from that seed (run_test calls test_setup), so a test's data do not depend on which tests ran before it. */
+static uint32_t g_rng = TEST_SEED;
+static void test_setup(void) { g_rng = TEST_SEED; }
+static uint32_t rnd(void)
+{
+    g_rng ^= g_rng << 13;
+    g_rng ^= g_rng >> 17;
+    g_rng ^= g_rng << 5;
+    return g_rng;
+}
+static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 0xFFFFFF) / 16777216.0f; }
+
+/* A context, or the test marked failed. */
+static skl_context *new_ctx(uint32_t threads, uint32_t flags)
+{
+    skl_context *ctx = NULL;
+    int32_t rc = skl_context_create(threads, flags, &ctx);
+    if (rc != SKL_OK) {
+        fprintf(stderr, "  context failed: %s\n", skl_result_string(rc));
+        g_current_failed = 1;
+    }
+    return ctx;
+}
 
 static void run_test(const char *name, void (*fn)(void))
 {

@@ -1,4 +1,5 @@
 /* test_methods.c - SKL_METHOD_BLEND and SKL_METHOD_COR through the public ABI only. One behaviour a test. */
+#define TEST_SEED 987654321u
 #include "check.h"
 
 #include <math.h>
@@ -6,17 +7,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-
-static uint32_t g_rng = 987654321u;
-static void test_setup(void) { g_rng = 987654321u; }
-static uint32_t rnd(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 17;
-    g_rng ^= g_rng << 5;
-    return g_rng;
-}
-static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 0xFFFFFF) / 16777216.0f; }
 
 /* ---------------------------------------------------------------- meshes */
 
@@ -150,17 +140,6 @@ static skl_bind *bind_mesh(const mesh *m, const skl_bind_options *opt)
         g_current_failed = 1;
     }
     return b;
-}
-
-static skl_context *new_ctx(uint32_t threads, uint32_t flags)
-{
-    skl_context *c = NULL;
-    int32_t rc = skl_context_create(threads, flags, &c);
-    if (rc != SKL_OK) {
-        fprintf(stderr, "  context failed: %s\n", skl_result_string(rc));
-        g_current_failed = 1;
-    }
-    return c;
 }
 
 static skl_bind_options blend_options(const float *per_vertex, float global)

@@ -1,4 +1,5 @@
 /* test_skinlab.c - unit tests of libskinlab through its public ABI only. One behaviour a test. */
+#define TEST_SEED 12345u
 #include "check.h"
 
 #include <math.h>
@@ -10,16 +11,6 @@
 
 /* ---------------------------------------------------------------- helpers */
 
-static uint32_t g_rng = 12345u;
-static void test_setup(void) { g_rng = 12345u; }
-static uint32_t rnd(void)
-{
-    g_rng ^= g_rng << 13;
-    g_rng ^= g_rng >> 17;
-    g_rng ^= g_rng << 5;
-    return g_rng;
-}
-static float rndf(float lo, float hi) { return lo + (hi - lo) * (float)(rnd() & 0xFFFFFF) / 16777216.0f; }
 
 /* A skin in CSR form, as the binding hands it over. */
 typedef struct mesh {
@@ -184,17 +175,6 @@ static int is_sentinel(const float *p, size_t n)
     for (size_t i = 0; i < 3 * n * sizeof(float); i++)
         if (c[i] != SENTINEL) return 0;
     return 1;
-}
-
-static skl_context *new_ctx(uint32_t threads, uint32_t flags)
-{
-    skl_context *c = NULL;
-    int32_t rc = skl_context_create(threads, flags, &c);
-    if (rc != SKL_OK) {
-        fprintf(stderr, "  context failed: %s\n", skl_result_string(rc));
-        g_current_failed = 1;
-    }
-    return c;
 }
 
 /* Random rigid matrix per bone, and the identity for bone 0 if asked. */
