@@ -2,7 +2,11 @@
 """Skinlab: Linear Blend and Dual Quaternion Skinning for Blender, computed by a C library.
 
 One package serves both worlds: bl_info below for legacy installs (Blender 3.4 to 4.1), blender_manifest.toml for
-4.2+ extensions. The scripting API (add, remove, deform, SkinlabError) is re-exported here.
+4.2+ extensions. The scripting API (add, remove, rebind, deform, status, SkinlabError) is re-exported here.
+
+Layout (docs/architecture.md): core/ needs no Blender (the C library's binding, matrix arithmetic, the Pinocchio
+parser, the PC2 writer); skin/ is one object's skin and the frame driver over all of them; ui/ is what the user
+sees; api.py is the scripting facade; io_pinocchio.py, bake.py and turntable.py are one feature each.
 """
 
 bl_info = {
@@ -20,10 +24,10 @@ import importlib
 # Registered in this order, unregistered in reverse. A module joins by adding its name here and defining
 # register() / unregister().
 _MODULE_NAMES = (
-    "props",
-    "operators",
-    "ui",
-    "handlers",
+    "ui.props",
+    "ui.operators",
+    "ui.panel",
+    "skin.driver",
     "io_pinocchio", "bake",
     "turntable",
 )
@@ -62,6 +66,10 @@ def unregister():
     _modules.clear()
 
 
+# The setups Skinlab claims to skin as Blender does (words the soak tester, tests/soak/, holds it to); a setup not
+# named here is refused with a message.
+SUPPORTS = frozenset()
+
 # The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
-from .api import SkinlabError, add, remove, deform, status  # noqa: E402,F401
+from .api import SkinlabError, add, remove, rebind, deform, status  # noqa: E402,F401
 from . import bake, io_pinocchio  # noqa: E402,F401  (skinlab.bake.bake_pc2, skinlab.io_pinocchio.load)

@@ -3,42 +3,22 @@
 
 A render farm then needs no add-on: the .blend and the .pc2 render the same frames on any Blender.
 
-PC2: a 32-byte little-endian header `<12siiffi` (b"POINTCACHE2\\0", version 1, points, start frame, sample rate,
-samples), then samples x points x float32[3], object-local. Mesh Cache in FRAME mode reads sample
-`frame - frame_start` (times frame_scale); it ignores the header's start frame, so we set frame_start ourselves.
+The file is written by core/pc2.py. Mesh Cache in FRAME mode reads sample `frame - frame_start` (times frame_scale);
+it ignores the header's start frame, so we set frame_start ourselves.
 """
 import os
-import struct
-import sys
-from array import array
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from . import api, apply
-from .native import SkinlabError
+from . import api
+from .core import pc2
+from .core.native import SkinlabError
+from .skin import output
 
-PC2_MAGIC = b"POINTCACHE2\0"
-PC2_VERSION = 1
-PC2_HEADER = struct.Struct("<12siiffi")
 MODIFIER = "Skinlab Bake"  # the Mesh Cache modifier's name; a re-bake reuses it
-
-
-def write_pc2_header(f, n_points, start_frame, n_samples, sample_rate=1.0):
-    f.write(PC2_HEADER.pack(PC2_MAGIC, PC2_VERSION, n_points, float(start_frame), float(sample_rate), n_samples))
-
-
-def read_pc2_header(path):
-    """The header of a PC2 file as a dict (points, start, rate, samples); raises SkinlabError if it is not one."""
-    with open(path, "rb") as f:
-        raw = f.read(PC2_HEADER.size)
-    if len(raw) < PC2_HEADER.size:
-        raise SkinlabError("%s: %d bytes, too short for a PC2 header" % (path, len(raw)))
-    magic, version, points, start, rate, samples = PC2_HEADER.unpack(raw)
-    if magic != PC2_MAGIC:
-        raise SkinlabError("%s: not a PC2 file (magic %r)" % (path, magic))
-    return {"version": version, "points": points, "start": start, "rate": rate, "samples": samples}
+read_pc2_header = pc2.read_header  # skinlab.bake.read_pc2_header(path): the API's name
 
 
 def find_bake_modifier(obj):
@@ -48,18 +28,6 @@ def find_bake_modifier(obj):
 
 def _armature_modifiers(obj):
     return [m for m in obj.modifiers if m.type == 'ARMATURE']
-
-
-def _move_modifier(obj, mod, index):
-    mods = obj.modifiers
-    current = list(mods).index(mod)
-    if current == index:
-        return
-    if hasattr(mods, "move"):  # 4.0+
-        mods.move(current, index)
-    else:
-        with bpy.context.temp_override(object=obj, active_object=obj):
-            bpy.ops.object.modifier_move_to_index(modifier=mod.name, index=index)
 
 
 def _check_range(scene, frame_start, frame_end):
@@ -85,11 +53,11 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
     if method not in (None, 'LBS', 'DQS', 'BLEND', 'COR'):
         raise SkinlabError("unknown method %r: use 'LBS', 'DQS', 'BLEND', 'COR' or None (the object's setting)"
                            % (method,))
-    live = apply.find_modifier(obj)
+    live = output.find_modifier(obj)
     if live is None:
         raise SkinlabError("'%s' has no Skinlab modifier: add Skinlab first (the bake records what Skinlab shows)"
                            % obj.name)
-    bad = apply.geometry_changers_before(obj, live)
+    bad = output.geometry_changers_before(obj, live)
     if bad:
         raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below "
                            "Skinlab" % ", ".join(bad))
@@ -108,18 +76,14 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
     wm.progress_begin(0, n_samples)
     try:
         with open(tmp, "wb") as f:
-            write_pc2_header(f, n_points, frame_start, n_samples)
+            pc2.write_header(f, n_points, frame_start, n_samples)
             for i, frame in enumerate(range(frame_start, frame_end + 1)):
                 scene.frame_set(frame)
                 depsgraph = bpy.context.evaluated_depsgraph_get()
                 positions = api.deform(obj, depsgraph=depsgraph, method=method)
                 if len(positions) != 3 * n_points:
                     raise SkinlabError("frame %d: %d floats for %d vertices" % (frame, len(positions), n_points))
-                if sys.byteorder != "little" or not isinstance(positions, array) or positions.typecode != 'f':
-                    positions = array('f', positions)
-                    if sys.byteorder != "little":  # PC2 is little-endian
-                        positions.byteswap()
-                positions.tofile(f)
+                pc2.write_sample(f, positions)
                 wm.progress_update(i + 1)
         os.replace(tmp, path)
     except OSError as e:
@@ -136,7 +100,7 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
 
 def use_cache(obj, filepath, frame_start):
     """Play filepath back on obj with a Mesh Cache modifier in Skinlab's place; turn Skinlab and Armature off."""
-    live = [m for m in (apply.find_modifier(obj),) if m is not None] + _armature_modifiers(obj)
+    live = [m for m in (output.find_modifier(obj),) if m is not None] + _armature_modifiers(obj)
     mod = find_bake_modifier(obj)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, 'MESH_CACHE')
@@ -156,7 +120,7 @@ def use_cache(obj, filepath, frame_start):
     target = max([mods.index(m) for m in live], default=-1) + 1
     if mods.index(mod) < target:
         target -= 1
-    _move_modifier(obj, mod, target)
+    output.move_modifier(obj, mod, target)
     for m in live:
         m.show_viewport = False
         m.show_render = False
@@ -171,7 +135,7 @@ def unbake(obj):
     mod = find_bake_modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
-    live = apply.find_modifier(obj)
+    live = output.find_modifier(obj)
     if live is not None:
         live.show_viewport = True
         live.show_render = True
@@ -291,7 +255,7 @@ class OBJECT_PT_skinlab_bake(bpy.types.Panel):
     def poll(cls, context):
         obj = context.object
         return obj is not None and obj.type == 'MESH' and (
-            apply.find_modifier(obj) is not None or find_bake_modifier(obj) is not None)
+            output.find_modifier(obj) is not None or find_bake_modifier(obj) is not None)
 
     def draw(self, context):
         layout = self.layout

@@ -16,8 +16,9 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 from mathutils import Vector
 
-from . import api, apply
-from .native import SkinlabError
+from . import api
+from .core.native import SkinlabError
+from .skin import output
 
 HEAT_ATTR = "skinlab_heat"
 NOT_SHOWN = {'LIGHT', 'CAMERA', 'EMPTY', 'ARMATURE', 'LIGHT_PROBE', 'SPEAKER', 'LATTICE'}
@@ -223,7 +224,7 @@ class SKINLAB_OT_render_turntable(bpy.types.Operator):
             made += [ob, ob.data]
             coll.objects.link(ob)
             if method is None:
-                if apply.find_modifier(ob) is not None:
+                if output.find_modifier(ob) is not None:
                     api.remove(ob)
                 mods = [m for m in ob.modifiers if m.type == 'ARMATURE']
                 if not mods:
@@ -389,7 +390,7 @@ class SKINLAB_OT_render_turntable(bpy.types.Operator):
                  (bpy.types.Material, bpy.data.materials), (bpy.types.Collection, bpy.data.collections))
         for idb in made:
             try:
-                if isinstance(idb, bpy.types.Object) and idb.type == 'MESH' and apply.find_modifier(idb):
+                if isinstance(idb, bpy.types.Object) and idb.type == 'MESH' and output.find_modifier(idb):
                     api.remove(idb)  # drops its bind from Skinlab's cache
             except (ReferenceError, SkinlabError):
                 pass

@@ -1,7 +1,8 @@
 #!/bin/bash
 # package.sh - stage the add-on and zip it (called by ./build.sh after the library is built).
 #
-#   build/skinlab/              the add-on's .py files + blender_manifest.toml + libskinlab.so next to native.py
+#   build/skinlab/              the add-on's packages (addon/) + blender_manifest.toml + libskinlab.so next to
+#                               core/native.py
 #   build/skinlab-VERSION.zip   skinlab/ at its top: Install from Disk on 3.4-4.1, an extension on 4.2+
 #
 # VERSION comes from blender_manifest.toml; bl_info in addon/__init__.py must agree (checked here).
@@ -20,9 +21,11 @@ BL_INFO=$(sed -n 's/^ *"version": *(\([0-9]*\), *\([0-9]*\), *\([0-9]*\)).*/\1.\
 
 rm -rf "$STAGE"
 mkdir -p "$STAGE"
-cp addon/*.py "$STAGE/"
+(cd addon && find . -name '*.py' -not -path '*/__pycache__/*') | while read -r f; do
+  mkdir -p "$STAGE/$(dirname "$f")"; cp "addon/$f" "$STAGE/$f"
+done
 cp blender_manifest.toml "$STAGE/"
-cp "$LIB" "$STAGE/"
+cp "$LIB" "$STAGE/core/"
 
 ZIP="build/skinlab-$VERSION.zip"
 rm -f "$ZIP"
@@ -31,11 +34,11 @@ python3 - "$STAGE" "$ZIP" <<'PY'
 import os, sys, zipfile
 stage, out = sys.argv[1], sys.argv[2]
 top = os.path.basename(stage)
+names = sorted(os.path.relpath(os.path.join(d, f), stage).replace(os.sep, "/")
+               for d, _, files in os.walk(stage) for f in files)
 with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-    for name in sorted(os.listdir(stage)):
+    for name in names:
         path = os.path.join(stage, name)
-        if not os.path.isfile(path):
-            continue
         info = zipfile.ZipInfo(top + "/" + name, date_time=(2020, 1, 1, 0, 0, 0))
         info.compress_type = zipfile.ZIP_DEFLATED
         info.external_attr = (0o755 if name.endswith(".so") else 0o644) << 16

@@ -30,7 +30,7 @@ class ApiTest(unittest.TestCase):
         self.assertIsInstance(got, array)
         self.assertEqual(len(got), len(self.rest))
         self.assertLessEqual(rig.max_error(got, ref) / self.diag, rig.TOL[method])
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
         self.assertEqual(rig.rest(self.obj), self.rest)
 
         mod = skinlab.add(self.obj, method=method)
@@ -54,7 +54,7 @@ class ApiTest(unittest.TestCase):
         self.assertGreater(self.obj.skinlab.last_deform_ms, 0.0)
 
         self.assertTrue(skinlab.remove(self.obj))
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
         self.assertNotIn("skinlab_position", self.obj.data.attributes)
         self.assertTrue(arm_mod.show_viewport)
         self.assertTrue(arm_mod.show_render)
@@ -167,10 +167,10 @@ class ApiTest(unittest.TestCase):
         prefs = bpy.context.preferences.addons[skinlab.__name__].preferences
         self.assertEqual(type(prefs).bl_idname, skinlab.__name__)
         prefs.threads = 1
-        self.assertEqual(skinlab.native.context().threads, 1)
+        self.assertEqual(skinlab.core.native.context().threads, 1)
         got = skinlab.deform(self.obj, method='DQS')
         prefs.threads = 0
-        self.assertGreaterEqual(skinlab.native.context().threads, 1)
+        self.assertGreaterEqual(skinlab.core.native.context().threads, 1)
         self.assertEqual(skinlab.deform(self.obj, method='DQS'), got)  # same bits whatever the thread count
 
     def test_armature_parent_is_found(self):
@@ -187,13 +187,13 @@ class ApiTest(unittest.TestCase):
         bpy.context.view_layer.objects.active = self.obj
         self.obj.skinlab.method = 'LBS'
         self.assertEqual(bpy.ops.skinlab.add(), {'FINISHED'})
-        self.assertIsNotNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNotNone(skinlab.skin.output.find_modifier(self.obj))
         self.assertEqual(bpy.ops.skinlab.rebind(), {'FINISHED'})
         ref = rig.blender_reference(self.obj, 'LBS')
         self.assertLessEqual(rig.max_error(rig.evaluated(self.obj), ref) / self.diag, rig.TOL['LBS'])
         self.assertEqual(bpy.ops.skinlab.remove(), {'FINISHED'})
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
-        ops = skinlab.operators
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
+        ops = skinlab.ui.operators
         for cls in (ops.SKINLAB_OT_add, ops.SKINLAB_OT_remove, ops.SKINLAB_OT_rebind):
             self.assertEqual(cls.bl_options, {'REGISTER', 'UNDO'})
 

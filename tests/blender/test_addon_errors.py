@@ -34,7 +34,7 @@ class ErrorTest(unittest.TestCase):
     def assertUntouched(self, obj=None):
         """A refused add() left the object as it was: no Skinlab, the Armature modifier on, the mesh's own data."""
         obj = obj or self.obj
-        self.assertIsNone(skinlab.apply.find_modifier(obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(obj))
         self.assertTrue(obj.modifiers["Armature"].show_viewport)
         self.assertNotIn("skinlab_position", obj.data.attributes)
         self.assertEqual(rig.rest(obj), self.rest)
@@ -53,7 +53,7 @@ class ErrorTest(unittest.TestCase):
 
     def test_missing_library_is_reported(self):
         # The real condition, not a stand-in: the binding pointed at a library file that is not there.
-        native = skinlab.native
+        native = skinlab.core.native
         saved = native.LIBRARY_PATH, native._lib, native._context
         missing = os.path.join(common.SCRATCH, "nowhere", "libskinlab.so")
         native.LIBRARY_PATH, native._lib, native._context = missing, None, None
@@ -123,7 +123,7 @@ class ErrorTest(unittest.TestCase):
         with self.assertRaisesRegex(SkinlabError, "armature"):
             skinlab.deform(self.obj)
         skinlab.remove(self.obj)  # still removable
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
 
     def test_geometry_changing_modifier_before(self):
         sub = self.obj.modifiers.new("Subdivision", 'SUBSURF')
@@ -185,7 +185,7 @@ class ErrorTest(unittest.TestCase):
         self.obj.shape_key_add(name="Basis")
         with self.assertRaisesRegex(SkinlabError, "shape keys"):
             skinlab.add(self.obj)
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
         self.obj.shape_key_clear()
         skinlab.add(self.obj)
         self.obj.shape_key_add(name="Basis")

@@ -78,7 +78,7 @@ class LiveTest(unittest.TestCase):
         self.addCleanup(os.remove, path)
         bpy.ops.wm.open_mainfile(filepath=path)
         obj, _ = objects()
-        self.assertIsNotNone(skinlab.apply.find_modifier(obj))
+        self.assertIsNotNone(skinlab.skin.output.find_modifier(obj))
         self.assertMatches('DQS', "just opened (the attribute holds frame 10)")
         bpy.context.scene.frame_set(20)
         self.assertMatches('DQS', "frame 20 after reload")
@@ -114,7 +114,7 @@ class LiveTest(unittest.TestCase):
         self.assertMatches('LBS', "after the operator")
         bpy.ops.ed.undo()
         obj, arm = objects()
-        self.assertIsNone(skinlab.apply.find_modifier(obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(obj))
         arm_mod = obj.modifiers["Armature"]
         self.assertTrue(arm_mod.show_viewport)
         self.assertEqual(arm_mod.object, arm)
@@ -122,7 +122,7 @@ class LiveTest(unittest.TestCase):
         self.assertLess(rig.max_error(rig.evaluated(obj), ref), 1e-7)  # Blender's own modifier again
         bpy.ops.ed.redo()
         obj, arm = objects()
-        self.assertIsNotNone(skinlab.apply.find_modifier(obj))
+        self.assertIsNotNone(skinlab.skin.output.find_modifier(obj))
         self.assertIsNone(obj.modifiers["Armature"].object)
         bpy.context.scene.frame_set(20)
         self.assertMatches('LBS', "frame 20 after redo")

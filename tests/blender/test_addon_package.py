@@ -103,7 +103,7 @@ class PackageTest(unittest.TestCase):
         import zipfile
         with zipfile.ZipFile(self.zip) as z:
             names = set(z.namelist())
-        for n in ("__init__.py", "native.py", "blender_manifest.toml", "libskinlab.so"):
+        for n in ("__init__.py", "core/native.py", "blender_manifest.toml", "core/libskinlab.so"):
             self.assertIn("skinlab/" + n, names)
         self.assertFalse([n for n in names if n.endswith(".pyc") or "__pycache__" in n])
 

@@ -33,7 +33,7 @@ class StackTest(unittest.TestCase):
         self.diag = rig.diagonal(self.rest)
 
     def assertUntouched(self):
-        self.assertIsNone(skinlab.apply.find_modifier(self.obj))
+        self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
         self.assertTrue(self.obj.modifiers["Armature"].show_viewport)
         self.assertEqual(self.obj.modifiers["Armature"].object, self.arm)
         self.assertNotIn("skinlab_position", self.obj.data.attributes)

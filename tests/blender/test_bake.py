@@ -307,11 +307,11 @@ class BakeOperatorAndErrors(unittest.TestCase):
         bpy.ops.ed.undo()
         obj = bpy.data.objects["Tube"]
         self.assertIsNone(bake.find_bake_modifier(obj))
-        self.assertTrue(skinlab.apply.find_modifier(obj).show_render)
+        self.assertTrue(skinlab.skin.output.find_modifier(obj).show_render)
         bpy.ops.ed.redo()
         obj = bpy.data.objects["Tube"]
         self.assertIsNotNone(bake.find_bake_modifier(obj))
-        self.assertFalse(skinlab.apply.find_modifier(obj).show_render)
+        self.assertFalse(skinlab.skin.output.find_modifier(obj).show_render)
         self.assertTrue(os.path.exists(path))  # the file is not undone: it is outside the .blend
         bake.unbake(obj)
         type(self).obj = obj

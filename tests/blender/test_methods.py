@@ -257,7 +257,7 @@ class CorMethod(unittest.TestCase):
         bpy.context.view_layer.update()
         evaluated(self.obj)
         before = skinlab.status(self.obj)
-        from skinlab import methods as sk_methods
+        from skinlab.skin import methods as sk_methods
         tris0 = sk_methods.triangles(self.obj.data)
         me = self.obj.data
         for p in me.polygons:

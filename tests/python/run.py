@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Plain-python3 tests of the ctypes binding (build/skinlab/native.py, made by ./build.sh), no bpy.
+"""Plain-python3 tests of the add-on's core (build/skinlab/core/, made by ./build.sh), no bpy: the ctypes binding here,
+the other core modules in test_core.py and test_pinocchio_parse.py.
 
 Runs the cases below, then every tests/python/test_*.py. The last line is "N passed, N failed"; exit 1 on failure.
     python3 tests/python/run.py [BUILT_ADDON_DIR]
@@ -19,6 +20,7 @@ sys.dont_write_bytecode = True  # nothing is written into the source folders
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 ADDON = os.path.abspath(sys.argv[1]) if len(sys.argv) > 1 else os.path.join(REPO, "build", "skinlab")
+CORE = os.path.join(ADDON, "core")
 HEADER = os.path.join(REPO, "csrc", "include", "skinlab.h")
 
 
@@ -30,7 +32,7 @@ def load_native(folder, name):
     return mod
 
 
-native = load_native(ADDON, "skinlab_native")
+native = load_native(CORE, "skinlab_native")
 
 
 def identity():
@@ -66,7 +68,7 @@ class BindingTest(unittest.TestCase):
 
     def test_abi_version_matches(self):
         self.assertEqual(native.abi_version(), native.ABI_VERSION)
-        self.assertTrue(os.path.samefile(os.path.dirname(native.LIBRARY_PATH), ADDON))
+        self.assertTrue(os.path.samefile(os.path.dirname(native.LIBRARY_PATH), CORE))
 
     def test_every_function_declared(self):
         lib = native.load()
@@ -79,11 +81,7 @@ class BindingTest(unittest.TestCase):
             text = f.read()
         import re
         declared = set(re.findall(r"SKL_API\s+[^;(]*?\b(skl_\w+)\s*\(", text))
-        self.assertEqual(declared, set(native._SIGNATURES) | set(native._OPTIONAL))
-        for name, (restype, argtypes) in native._OPTIONAL.items():  # present in this build: declared too
-            fn = getattr(lib, name)
-            self.assertEqual(fn.restype, restype, name)
-            self.assertEqual(list(fn.argtypes), list(argtypes), name)
+        self.assertEqual(declared, set(native._SIGNATURES))
 
     def test_methods_match_the_header(self):
         with open(HEADER) as f:
@@ -281,7 +279,7 @@ class BindingTest(unittest.TestCase):
 class LibraryLoadTest(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="skinlab-native-")
-        shutil.copy(os.path.join(ADDON, "native.py"), self.tmp)
+        shutil.copy(os.path.join(CORE, "native.py"), self.tmp)
 
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The Pinocchio parser (addon/io_pinocchio.py) from a plain python3: no Blender, no bpy.
+"""The Pinocchio parser (addon/core/pinocchio.py) from a plain python3: no Blender, no bpy.
 
 Standalone: `python3 tests/python/test_pinocchio_parse.py` prints `N passed, 0 failed` and exits 1 on a failure.
 It reads the real rig in data/pinocchio/cesiumman and malformed copies written to build/test-scratch/python/.
@@ -25,7 +25,7 @@ if "skinlab" not in sys.modules:
     pkg = types.ModuleType("skinlab")
     pkg.__path__ = [ADDON]
     sys.modules["skinlab"] = pkg
-pin = importlib.import_module("skinlab.io_pinocchio")
+pin = importlib.import_module("skinlab.core.pinocchio")
 
 with open(OBJ) as f:
     OBJ_TEXT = f.read().splitlines(True)

@@ -2,8 +2,9 @@
 """Add, Remove and Rebind, with undo; failures are reported, never raised."""
 import bpy
 
-from . import api, apply, bindcache, handlers
-from .native import SkinlabError
+from .. import api
+from ..core.native import SkinlabError
+from ..skin import output, skins
 
 
 def _mesh_poll(cls, context):
@@ -32,11 +33,11 @@ class SKINLAB_OT_add(bpy.types.Operator):
         except (SkinlabError, ReferenceError, RuntimeError) as ex:
             self.report({'ERROR'}, "Skinlab: %s" % ex)
             return {'CANCELLED'}
-        e = bindcache.peek(obj)
-        if e is not None and e.error:
-            self.report({'WARNING'}, "Skinlab: %s" % e.status)
+        st = skins.get(obj).status
+        if st.error:
+            self.report({'WARNING'}, "Skinlab: %s" % st.text)
         else:
-            self.report({'INFO'}, "Skinlab: %d vertices, %d bones" % (e.n_vertices, e.n_bones))
+            self.report({'INFO'}, "Skinlab: %d vertices, %d bones" % (st.vertices, st.bones))
         return {'FINISHED'}
 
 
@@ -48,7 +49,7 @@ class SKINLAB_OT_remove(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _mesh_poll(cls, context) and apply.find_modifier(context.object) is not None
+        return _mesh_poll(cls, context) and output.find_modifier(context.object) is not None
 
     def execute(self, context):
         try:
@@ -67,17 +68,17 @@ class SKINLAB_OT_rebind(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _mesh_poll(cls, context) and apply.find_modifier(context.object) is not None
+        return _mesh_poll(cls, context) and output.find_modifier(context.object) is not None
 
     def execute(self, context):
         obj = context.object
-        bindcache.drop(obj)
-        handlers.refresh(obj, context.evaluated_depsgraph_get(), force=True)
-        e = bindcache.peek(obj)
-        if e is None or e.error:
-            self.report({'ERROR'}, "Skinlab: %s" % (e.status if e is not None else "nothing to rebind"))
+        try:
+            api.rebind(obj)
+        except (SkinlabError, ReferenceError, RuntimeError) as ex:
+            self.report({'ERROR'}, "Skinlab: %s" % ex)
             return {'CANCELLED'}
-        self.report({'INFO'}, "Skinlab: rebound %d vertices, %d bones" % (e.n_vertices, e.n_bones))
+        st = skins.get(obj).status
+        self.report({'INFO'}, "Skinlab: rebound %d vertices, %d bones" % (st.vertices, st.bones))
         return {'FINISHED'}
 
 

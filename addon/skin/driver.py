@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Re-deform when the pose, the frame or the objects change.
+"""The frame driver: every skinned object of the scene is deformed again when the pose, the frame or the objects
+change.
 
 - depsgraph_update_post: viewport posing, moving objects, the method changing, weight painting.
 - frame_change_post: scrubbing, playback and `blender -b -a` renders (there the depsgraph is the render one, so the
@@ -10,88 +11,31 @@
 Our own attribute write triggers one more depsgraph update; it finds the same bone matrices as last time and stops
 there, so there is no loop. A re-entry guard covers the rest.
 """
-import time
-from array import array
-
 import bpy
 from bpy.app.handlers import persistent
 
-from . import api, apply, bindcache
-from .native import SkinlabError
+from . import output, skins
 
 _busy = False
 
 
-def _is_render(depsgraph):
-    return getattr(depsgraph, "mode", 'VIEWPORT') == 'RENDER'
-
-
-def refresh(obj, depsgraph, force=False, written=None):
-    """Deform obj (an original mesh object with a Skinlab modifier) for depsgraph's pose and write the attribute.
-
-    Never raises for bad input: the reason goes to the object's status. Returns True if it wrote."""
-    mod = apply.find_modifier(obj)
-    if mod is None:
+def update(obj, depsgraph, force=False, written=None):
+    """Deform obj (an original mesh object) for depsgraph's frame and write the result; True if it wrote. Never
+    raises for bad input: the reason goes to the object's status (Skin.update)."""
+    if output.find_modifier(obj) is None:
         return False
-    e = bindcache.entry(obj)
-    mode = obj.mode
-    if mode == 'EDIT':
-        e.needs_check = True
-        e.last_matrices = None
-        e.set_status("Paused in Edit Mode")
-        return False
-    if e.last_mode in ('EDIT', 'WEIGHT_PAINT') and mode != e.last_mode:
-        e.needs_check = True
-    e.last_mode = mode
-    if not (mod.show_render if _is_render(depsgraph) else mod.show_viewport):
-        e.last_matrices = None  # re-deform when it is shown again
-        return False
-    mesh = obj.data
-    if written is not None and mesh.as_pointer() in written:
-        return False  # a linked duplicate that agrees was just written
-    t0 = time.perf_counter()
-    try:
-        problem = apply.stack_problem(obj, mod)
-        if problem:
-            raise SkinlabError(problem)
-        method = obj.skinlab.method
-        arm = api.armature_of(obj)
-        api.check_shared_mesh(obj, arm, method)
-        entry, matrices = api.pose(obj, depsgraph, arm)
-        if not force and matrices == entry.last_matrices and method == entry.last_method:
-            return False
-        n = 3 * entry.bind.vertex_count
-        if entry.out is None or len(entry.out) != n:
-            entry.out = array('f', bytes(4 * n))
-        bindcache.deform(entry, method, matrices, entry.out)
-        apply.write_positions(mesh, entry.out)
-    except SkinlabError as ex:
-        e.set_status(str(ex), error=True)
-        e.last_matrices = None
-        return False
-    except (ReferenceError, RuntimeError) as ex:  # Blender data freed or refused under us
-        e.set_status("Blender refused: %s" % ex, error=True)
-        e.last_matrices = None
-        return False
-    entry.last_matrices, entry.last_method = matrices, method
-    entry.last_ms = (time.perf_counter() - t0) * 1000.0
-    entry.deform_count += 1
-    entry.set_status("Skinning %d vertices with %d bones (%s)" % (entry.n_vertices, entry.n_bones, method)
-                     + ("; " + entry.warning if entry.warning else ""))
-    if written is not None:
-        written.add(mesh.as_pointer())
-    return True
+    return skins.get(obj).update(obj, depsgraph, force, written)
 
 
 def skinned_objects(scene):
     """The scene's mesh objects that have a Skinlab modifier."""
-    return [o for o in scene.objects if o.type == 'MESH' and apply.find_modifier(o) is not None]
+    return [o for o in scene.objects if o.type == 'MESH' and output.find_modifier(o) is not None]
 
 
-def refresh_scene(scene, depsgraph, force=False):
+def update_scene(scene, depsgraph, force=False):
     written = set()
     for obj in skinned_objects(scene):
-        refresh(obj, depsgraph, force, written)
+        update(obj, depsgraph, force, written)
 
 
 def _updated_keys(depsgraph):
@@ -120,9 +64,9 @@ def _restore_orphans(scene, ids):
             continue
         obj = scene.objects.get(name)
         if (obj is not None and obj.type == 'MESH' and obj.skinlab.armature_modifier
-                and apply.find_modifier(obj) is None):
-            apply.restore(obj)
-            bindcache.drop(obj)
+                and output.find_modifier(obj) is None):
+            output.restore(obj)
+            skins.drop(obj)
 
 
 @persistent
@@ -147,10 +91,10 @@ def on_depsgraph_update(scene, depsgraph=None):
             if not touched:
                 continue
             if arm is not None and arm.data is not None and _key(arm.data) in ids:
-                bindcache.entry(obj).rest_dirty = True  # the armature was edited: its rest may differ
+                skins.get(obj).invalidate(skins.ARMATURE)  # the armature was edited: its rest may differ
             if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
-                bindcache.entry(obj).needs_check = True  # a brush stroke: re-read the weights
-            refresh(obj, depsgraph, written=written)
+                skins.get(obj).invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
+            update(obj, depsgraph, written=written)
     finally:
         _busy = False
 
@@ -164,7 +108,7 @@ def on_frame_change(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
-        refresh_scene(scene, depsgraph)
+        update_scene(scene, depsgraph)
     finally:
         _busy = False
 
@@ -172,12 +116,12 @@ def on_frame_change(scene, depsgraph=None):
 @persistent
 def on_undo(scene, *args):
     global _busy
-    bindcache.mark_all_check()
+    skins.invalidate_all()
     if _busy:
         return
     _busy = True
     try:
-        refresh_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
+        update_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
     except Exception as ex:  # never let a handler traceback escape into Blender's undo
         print("Skinlab: after undo:", ex)
     finally:
@@ -186,7 +130,7 @@ def on_undo(scene, *args):
 
 @persistent
 def on_load(*args):
-    bindcache.clear()
+    skins.clear()
 
 
 _HANDLERS = (
@@ -215,4 +159,4 @@ def register():
 def unregister():
     for name, fn in _HANDLERS:
         _remove_ours(getattr(bpy.app.handlers, name), fn)
-    bindcache.clear()
+    skins.clear()

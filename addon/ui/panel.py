@@ -2,7 +2,7 @@
 """The Skinlab panel in Properties > Object, laid out as Blender's own (property split, no decorators)."""
 import bpy
 
-from . import apply
+from ..skin import output
 
 
 class OBJECT_PT_skinlab(bpy.types.Panel):
@@ -21,7 +21,7 @@ class OBJECT_PT_skinlab(bpy.types.Panel):
         layout.use_property_decorate = False
         obj = context.object
         s = obj.skinlab
-        active = apply.find_modifier(obj) is not None
+        active = output.find_modifier(obj) is not None
 
         col = layout.column()
         col.prop(s, "method")

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Blender data to flat arrays: rest positions, vertex groups as CSR influences over deform bones, bone matrices.
+"""What a skin reads from Blender, as flat arrays: rest positions, vertex groups as CSR influences over deform
+bones, the bones' rest frames and pose matrices.
 
 Blender's rules (armature_deform.cc): a vertex group whose name matches no bone, or a bone with Deform off, is
 ignored; weights are normalised (in C); a vertex with no weight stays put.
@@ -8,7 +9,8 @@ from array import array
 
 from mathutils import Matrix
 
-from .native import SkinlabError, uint_array
+from ..core.mathutil import put34, unit_columns
+from ..core.native import SkinlabError, uint_array
 
 
 def find_armature(obj):
@@ -69,12 +71,6 @@ def influences(mesh, gmap):
     return uint_array(offsets), uint_array(bones), array('f', weights)
 
 
-def _put34(m, out):
-    """Append the top 3 rows of a 4x4 mathutils Matrix to out, row-major."""
-    r0, r1, r2 = m[0], m[1], m[2]
-    out.extend((r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3], r2[0], r2[1], r2[2], r2[3]))
-
-
 def to_mesh_space(mesh_obj, arm_obj):
     """(A, B): A maps armature space to mesh space, B = A inverted. Use the evaluated objects during renders."""
     a = mesh_obj.matrix_world.inverted_safe() @ arm_obj.matrix_world
@@ -106,37 +102,7 @@ def bone_rest_matrices(a, arm_obj, bone_names):
         bone = bones.get(name)
         if bone is None:
             raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
-        m = a @ bone.matrix_local
-        for j in range(3):
-            length = (m[0][j] ** 2 + m[1][j] ** 2 + m[2][j] ** 2) ** 0.5
-            if length > 0.0:
-                for i in range(3):
-                    m[i][j] /= length
-        _put34(m, flat)
-    return array('f', flat)
-
-
-def is_similarity(m, tol=1e-6):
-    """True if m's 3x3 part is a rotation times a uniform scale (no shear, no non-uniform scale): then skinning in
-    mesh space gives what Blender gets in armature space, for DQS too."""
-    cols = [(m[0][j], m[1][j], m[2][j]) for j in range(3)]
-    sq = [c[0] * c[0] + c[1] * c[1] + c[2] * c[2] for c in cols]
-    s = max(sq)
-    if not s > 0.0:
-        return False
-    for j in range(3):
-        if abs(sq[j] - s) > tol * s:
-            return False
-        k = (j + 1) % 3
-        if abs(sum(cols[j][i] * cols[k][i] for i in range(3))) > tol * s:
-            return False
-    return True
-
-
-def matrix34(m):
-    """A 4x4 mathutils Matrix as 3x4 row-major array('f')."""
-    flat = []
-    _put34(m, flat)
+        put34(unit_columns(a @ bone.matrix_local), flat)
     return array('f', flat)
 
 
@@ -159,5 +125,5 @@ def pose_matrices(mesh_obj, arm_obj, bone_names, rest_inv=None, armature_space=F
         if pb is None:
             raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
         inv = rest_inv[i] if rest_inv is not None else pb.bone.matrix_local.inverted_safe()
-        _put34(a @ pb.matrix @ inv @ b, flat)
+        put34(a @ pb.matrix @ inv @ b, flat)
     return array('f', flat)

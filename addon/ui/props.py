@@ -1,12 +1,13 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Settings on the object (obj.skinlab).
 
-Only what the user or the API sets is stored. Status figures are read-only properties computed from the Python-side
-bind cache: writing a stored property from a handler would tag the object and evaluate it again.
+Only what the user or the API sets is stored. Status figures are read-only properties computed from the object's
+Skin (skin/skins.py): writing a stored property from a handler would tag the object and evaluate it again.
 """
 import bpy
 
-from . import bindcache, native
+from ..core import native
+from ..skin import skins
 
 METHOD_ITEMS = (
     ("LBS", "Linear Blend", "Linear Blend Skinning: blend the bone matrices"),
@@ -27,10 +28,10 @@ def _poll_armature(self, obj):
     return obj.type == 'ARMATURE'
 
 
-def _entry_value(attr, default):
+def _status_value(attr, default, part="status"):
     def get(self):
-        entry = bindcache.peek(self.id_data)
-        return default if entry is None else getattr(entry, attr)
+        skin = skins.peek(self.id_data)
+        return default if skin is None else getattr(getattr(skin, part), attr)
     return get
 
 
@@ -53,18 +54,18 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
     saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
     saved_object: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
 
-    # Read-only status, from the bind cache of this session.
-    status: bpy.props.StringProperty(name="Status", get=_entry_value("status", "Not bound yet"))
-    status_error: bpy.props.BoolProperty(name="Error", get=_entry_value("error", False))
-    vertices: bpy.props.IntProperty(name="Vertices", get=_entry_value("n_vertices", 0))
-    bones: bpy.props.IntProperty(name="Bones", get=_entry_value("n_bones", 0))
-    influences: bpy.props.IntProperty(name="Influences", get=_entry_value("n_influences", 0))
+    # Read-only status, from the object's Skin in this session.
+    status: bpy.props.StringProperty(name="Status", get=_status_value("text", "Not bound yet"))
+    status_error: bpy.props.BoolProperty(name="Error", get=_status_value("error", False))
+    vertices: bpy.props.IntProperty(name="Vertices", get=_status_value("vertices", 0))
+    bones: bpy.props.IntProperty(name="Bones", get=_status_value("bones", 0))
+    influences: bpy.props.IntProperty(name="Influences", get=_status_value("influences", 0))
     last_deform_ms: bpy.props.FloatProperty(name="Last Deform", unit='NONE', precision=3,
-                                            get=_entry_value("last_ms", 0.0),
+                                            get=_status_value("last_ms", 0.0),
                                             description="Pose read + skinning + attribute write, in milliseconds")
-    deform_count: bpy.props.IntProperty(name="Deforms", get=_entry_value("deform_count", 0),
+    deform_count: bpy.props.IntProperty(name="Deforms", get=_status_value("deform_count", 0),
                                         description="Deformations written in this session")
-    cor_ms: bpy.props.FloatProperty(name="COR Precompute", precision=1, get=_entry_value("cor_ms", 0.0),
+    cor_ms: bpy.props.FloatProperty(name="COR Precompute", precision=1, get=_status_value("ms", 0.0, "cor"),
                                     description="Last computation of the centres of rotation, in milliseconds "
                                     "(once a bind: again after a weight or topology change)")
 
@@ -73,9 +74,13 @@ def _threads_changed(self, context):
     native.set_threads(self.threads)
 
 
+# The add-on's package name (this module's package is its ui/): "skinlab" as a legacy add-on,
+# "bl_ext.<repository>.skinlab" as an extension.
+ADDON_PACKAGE = __package__.rpartition(".")[0]
+
+
 class SkinlabPreferences(bpy.types.AddonPreferences):
-    # The package's own name: "skinlab" as a legacy add-on, "bl_ext.<repository>.skinlab" as an extension.
-    bl_idname = __package__
+    bl_idname = ADDON_PACKAGE
 
     threads: bpy.props.IntProperty(name="Threads", min=0, max=256, default=0, update=_threads_changed,
                                    description="Threads the skinning runs on (0: one a CPU core)")
@@ -95,7 +100,7 @@ class SkinlabPreferences(bpy.types.AddonPreferences):
 
 def preferences():
     """The add-on's preferences, or None (e.g. while it is being registered)."""
-    addon = bpy.context.preferences.addons.get(__package__)
+    addon = bpy.context.preferences.addons.get(ADDON_PACKAGE)
     return addon.preferences if addon is not None else None
 
 

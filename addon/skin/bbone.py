@@ -23,7 +23,9 @@ from array import array
 
 from mathutils import Matrix, Vector
 
-from .native import SkinlabError, uint_array
+from . import inputs
+from ..core.mathutil import put34, unit_columns
+from ..core.native import SkinlabError, uint_array
 
 
 def bbone_indices(arm_obj, bone_names):
@@ -114,7 +116,7 @@ def expand(arm_obj, bone_names, rest, offsets, bones, weights, mesh_to_arm):
             if pb is None:
                 raise SkinlabError("bone '%s' is gone from armature '%s': rebind" % (name, arm_obj.name))
             finders[i] = _segment_finder(pb, bone, segs)
-            # The rest side depends on the rest only; an edited rest makes the expansion again (bindcache).
+            # The rest side depends on the rest only; an edited rest makes the expansion again (skin.py).
             x.rest_side.extend(_segment(pb, a, True).inverted_safe() for a in range(segs + 1))
         else:
             x.segments.append(1)
@@ -147,25 +149,11 @@ def expand(arm_obj, bone_names, rest, offsets, bones, weights, mesh_to_arm):
     return x
 
 
-def _put34(m, out):
-    r0, r1, r2 = m[0], m[1], m[2]
-    out.extend((r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3], r2[0], r2[1], r2[2], r2[3]))
-
-
 def _segment(pb, a, rest):
     try:
         return pb.bbone_segment_matrix(a, rest=rest)
     except (RuntimeError, TypeError) as ex:
         raise SkinlabError("B-Bone '%s': %s" % (pb.name, ex)) from None
-
-
-def _unit_columns(m):
-    for j in range(3):
-        length = (m[0][j] ** 2 + m[1][j] ** 2 + m[2][j] ** 2) ** 0.5
-        if length > 0.0:
-            for i in range(3):
-                m[i][j] /= length
-    return m
 
 
 def bone_rest_matrices(a, arm_obj, bone_names, x):
@@ -181,18 +169,17 @@ def bone_rest_matrices(a, arm_obj, bone_names, x):
         m = a @ bone.matrix_local
         if joint >= 0:
             m = m @ _segment(pbones[name], joint, True)
-        _put34(_unit_columns(m), flat)
+        put34(unit_columns(m), flat)
     return array('f', flat)
 
 
 def pose_matrices(mesh_obj, arm_obj, bone_names, x, rest_inv=None, armature_space=False):
     """Per slot, rest mesh space to posed mesh space, 3x4 row-major: array('f') of 12 a slot (as
-    gather.pose_matrices for plain bones)."""
-    from . import gather
+    inputs.pose_matrices for plain bones)."""
     if armature_space:
         a = b = Matrix.Identity(4)
     else:
-        a, b = gather.to_mesh_space(mesh_obj, arm_obj)
+        a, b = inputs.to_mesh_space(mesh_obj, arm_obj)
     pose = arm_obj.pose
     if pose is None:
         raise SkinlabError("armature '%s' has no pose" % arm_obj.name)
@@ -209,7 +196,7 @@ def pose_matrices(mesh_obj, arm_obj, bone_names, x, rest_inv=None, armature_spac
             base = a @ pb.matrix
             cur = i
         if joint < 0:
-            _put34(base @ inv @ b, flat)
+            put34(base @ inv @ b, flat)
         else:
-            _put34(base @ _segment(pb, joint, False) @ rest_side @ inv @ b, flat)
+            put34(base @ _segment(pb, joint, False) @ rest_side @ inv @ b, flat)
     return array('f', flat)

@@ -1,5 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""ctypes binding to libskinlab (csrc/include/skinlab.h). No bpy: a plain python3 can load and test this module.
+"""ctypes binding to libskinlab, the C library built from csrc/ (its ABI: csrc/include/skinlab.h). No bpy: a plain
+python3 can load and test this module. Nothing imports csrc/: the calls below are the one link between the add-on
+and the C code.
 
 Buffers are array('f') / array('I') and go to C without copies (their buffer_info() address). Every size is checked
 here before the call, so C never gets a buffer shorter than its count says. Errors raise SkinlabError carrying the
@@ -44,7 +46,7 @@ class LibraryError(SkinlabError):
 
 
 class _BindOptions(ctypes.Structure):
-    # layout 0 ends at bone_rest (what every ABI-1 library reads); layout 2 adds the blend fields.
+    # skl_bind_options with layout = SKL_BIND_OPTIONS_LAYOUT_2 (the blend fields after bone_rest are read).
     _fields_ = [
         ("max_influences", ctypes.c_uint32),
         ("layout", ctypes.c_uint32),
@@ -78,10 +80,6 @@ _SIGNATURES = {
     "skl_deform": (ctypes.c_int32, [
         ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
         ctypes.c_size_t]),
-}
-
-# Added to the header later within ABI 1: bound when the library has them, else the calls that need them raise.
-_OPTIONAL = {
     "skl_bind_compute_cor": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p,
                                               ctypes.c_float, ctypes.c_float]),
     "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
@@ -120,11 +118,6 @@ def load(path=None):
             fn.argtypes = argtypes
     except AttributeError as ex:
         raise LibraryError("Skinlab library %s is stale (missing %s): rebuild it" % (where, ex)) from None
-    for name, (restype, argtypes) in _OPTIONAL.items():
-        fn = getattr(lib, name, None)
-        if fn is not None:
-            fn.restype = restype
-            fn.argtypes = argtypes
     if path is None:
         _lib = lib
     return lib
@@ -155,13 +148,6 @@ def _ptr(buf, typecode, ctype_p):
     if count == 0:
         return None
     return ctypes.cast(address, ctype_p)
-
-
-def _optional(lib, name):
-    fn = getattr(lib, name, None)
-    if fn is None:
-        raise SkinlabError("the Skinlab library has no %s: rebuild it" % name)
-    return fn
 
 
 def _need(buf, count, name):
@@ -246,16 +232,13 @@ class Bind:
             p_bones = _ptr(dummy_u, "I", _c_uint32_p)
         if p_weights is None:
             p_weights = _ptr(dummy_f, "f", _c_float_p)
-        options = _BindOptions(max_influences, 0, None, None, 0.0, 0)
+        options = _BindOptions(max_influences, BIND_OPTIONS_LAYOUT_2, None, None, blend_factor, 0)
         if bone_rest is not None:
             _need(bone_rest, 12 * n_bones, "bone rest matrices")
             options.bone_rest = _ptr(bone_rest, "f", _c_float_p)
-        if blend_weights is not None or blend_factor:
-            options.layout = BIND_OPTIONS_LAYOUT_2  # only then: an older ABI-1 library reads layout 0 only
-            options.blend_factor = blend_factor
-            if blend_weights is not None:
-                _need(blend_weights, n_vertices, "blend weights")
-                options.blend_weights = _ptr(blend_weights, "f", _c_float_p)
+        if blend_weights is not None:
+            _need(blend_weights, n_vertices, "blend weights")
+            options.blend_weights = _ptr(blend_weights, "f", _c_float_p)
         handle = ctypes.c_void_p()
         _check(self._lib.skl_bind_create(n_vertices, p_rest, None, p_offsets, p_bones, p_weights, n_bones,
                                          ctypes.byref(options), ctypes.byref(handle)), "skl_bind_create")
@@ -289,7 +272,6 @@ class Bind:
     def compute_cor(self, ctx, triangles, sigma=0.0, subdivide=0.0):
         """Compute and keep each vertex's centre of rotation (method COR) from the mesh's triangles:
         array('I') of 3 vertex indices a triangle. sigma, subdivide: 0 for the library's defaults."""
-        fn = _optional(self._lib, "skl_bind_compute_cor")
         if not self._handle:
             raise SkinlabError("the bind was freed")
         p_tri = _ptr(triangles, "I", _c_uint32_p)
@@ -298,18 +280,18 @@ class Bind:
         if triangles and max(triangles) >= self.vertex_count:
             raise SkinlabError("a triangle names vertex %d of %d" % (max(triangles), self.vertex_count))
         with ctx.lock:
-            _check(fn(ctx._handle, self._handle, len(triangles) // 3, p_tri, sigma, subdivide),
+            _check(self._lib.skl_bind_compute_cor(ctx._handle, self._handle, len(triangles) // 3, p_tri, sigma,
+                                                  subdivide),
                    "skl_bind_compute_cor")
 
     @property
     def has_centers(self):
-        return bool(_optional(self._lib, "skl_bind_has_centers")(self._handle))
+        return bool(self._lib.skl_bind_has_centers(self._handle))
 
     def centers(self):
         """The centres of rotation, array('f') of 3*vertex_count (SkinlabError if none were computed)."""
-        fn = _optional(self._lib, "skl_bind_get_centers")
         out = array("f", bytes(12 * self.vertex_count))
-        _check(fn(self._handle, _ptr(out, "f", _c_float_p), self.vertex_count), "skl_bind_get_centers")
+        _check(self._lib.skl_bind_get_centers(self._handle, _ptr(out, "f", _c_float_p), self.vertex_count), "skl_bind_get_centers")
         return out
 
     def close(self):
@@ -343,3 +325,21 @@ def set_threads(n_threads):
     if _context is not None:
         _context.close()
         _context = None
+
+
+_one_bone = {}  # n -> (offsets, bones, weights) of a skin where every vertex follows bone 0 fully
+
+
+def transform_points(points, m34, out=None):
+    """M p for every point of points (array('f') of 3N), M the 3x4 row-major array('f') m34, computed by the
+    library: a one-bone skin, LBS. Writes and returns out (made if None)."""
+    n = len(points) // 3
+    arrays = _one_bone.get(n)
+    if arrays is None:
+        _one_bone.clear()
+        arrays = _one_bone[n] = (uint_array(range(n + 1)), uint_array(bytes(4 * n)), array('f', [1.0]) * n)
+    bind = Bind(points, arrays[0], arrays[1], arrays[2], 1)
+    try:
+        return bind.deform(context(), 'LBS', m34, out)
+    finally:
+        bind.close()

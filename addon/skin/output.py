@@ -8,7 +8,7 @@ written, so removing Skinlab loses nothing; the attribute keeps the last pose fo
 """
 import bpy
 
-from .native import SkinlabError
+from ..core.native import SkinlabError
 
 ATTRIBUTE = "skinlab_position"
 MODIFIER = "Skinlab"
@@ -85,7 +85,8 @@ def find_modifier(obj):
     return mod if mod is not None and mod.type == 'NODES' else None
 
 
-def _move(obj, mod, index):
+def move_modifier(obj, mod, index):
+    """Move mod to position index in obj's stack (3.4 has no modifiers.move)."""
     mods = obj.modifiers
     current = list(mods).index(mod)
     if current == index:
@@ -110,7 +111,7 @@ def add_modifier(obj, arm_mod):
         target = mods.index(arm_mod) + 1
         if mods.index(mod) < target:
             target -= 1
-        _move(obj, mod, target)
+        move_modifier(obj, mod, target)
     return mod
 
 
