@@ -63,7 +63,7 @@ static void *alloc_aligned(size_t bytes)
 {
     size_t rounded = (bytes + 63u) & ~(size_t)63u;
     if (rounded < bytes) return NULL;
-    return aligned_alloc(64, rounded ? rounded : 64);
+    return skl_aligned_alloc(rounded ? rounded : 64);
 }
 
 /* Inverts a 3x4 affine matrix (row-major) in double; 0 if it is singular or badly conditioned. */
@@ -154,10 +154,10 @@ static int32_t build_pairs(skl_bind *b)
 static void bind_free(skl_bind *b)
 {
     if (!b) return;
-    free(b->rest_pos);
-    free(b->rest_nrm);
-    free(b->weights);
-    free(b->bones);
+    skl_aligned_free(b->rest_pos);
+    skl_aligned_free(b->rest_nrm);
+    skl_aligned_free(b->weights);
+    skl_aligned_free(b->bones);
     free(b->pairs);
     free(b->pair_bones);
     free(b->chunk_k);

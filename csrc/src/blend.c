@@ -48,7 +48,7 @@ int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o)
     if (!b->blend_chunk) return SKL_ERR_OUT_OF_MEMORY;
     if (ext && o->blend_weights) {
         const size_t n8 = skl_round8(b->n_vertices);
-        b->blend = aligned_alloc(64, ((n8 * sizeof(float) + 63u) & ~(size_t)63u));
+        b->blend = skl_aligned_alloc((n8 * sizeof(float) + 63u) & ~(size_t)63u);
         if (!b->blend) return SKL_ERR_OUT_OF_MEMORY;
         memcpy(b->blend, o->blend_weights, b->n_vertices * sizeof(float));
         for (size_t v = b->n_vertices; v < n8; v++) b->blend[v] = 0.0f;
@@ -77,10 +77,10 @@ int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o)
 
 void skl_bind_free_methods(struct skl_bind *b)
 {
-    free(b->blend);
+    skl_aligned_free(b->blend);
     free(b->blend_chunk);
     free(b->blend_block);
-    free(b->cor_centers);
+    skl_aligned_free(b->cor_centers);
     b->blend = NULL;
     b->blend_chunk = NULL;
     b->blend_block = NULL;

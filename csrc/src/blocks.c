@@ -25,7 +25,7 @@ void skl_blocks_free(skl_bind *b)
     free(b->chunk_block);
     free(b->blocks);
     free(b->entries);
-    free(b->entry_w);
+    skl_aligned_free(b->entry_w);
     b->chunk_block = NULL;
     b->blocks = NULL;
     b->entries = NULL;
@@ -92,7 +92,7 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
     }
     b->blocks = malloc((n_blocks ? n_blocks : 1) * sizeof *b->blocks);
     b->entries = malloc((n_entries ? n_entries : 1) * sizeof *b->entries);
-    b->entry_w = aligned_alloc(64, (n_entries ? n_entries : 1) * SKL_BLOCK * sizeof(float));
+    b->entry_w = skl_aligned_alloc((n_entries ? n_entries : 1) * SKL_BLOCK * sizeof(float));
     if (!b->blocks || !b->entries || !b->entry_w) goto oom;
     b->n_blocks = n_blocks;
     b->n_entries = n_entries;

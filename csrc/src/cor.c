@@ -348,10 +348,14 @@ static inline __attribute__((always_inline)) void centre_body(const skl_kernel_a
 /* The same code twice: plain (SSE2), and compiled for AVX2 where the context uses it (one register a v4d). No
  * contraction into FMA in ISO C mode, so both give the same bits. */
 static void centre_tasks(const skl_kernel_args *a, size_t t0, size_t t1) { centre_body(a, t0, t1); }
+#if SKL_X86_64
 __attribute__((target("avx2"))) static void centre_tasks_avx2(const skl_kernel_args *a, size_t t0, size_t t1)
 {
     centre_body(a, t0, t1);
 }
+#else
+#define centre_tasks_avx2 centre_tasks /* no AVX2 on this CPU: the context's level is never AVX2 here */
+#endif
 
 /* Same weight vector (bones and weight bits)? */
 static int same_weights(const sparse *s, uint32_t a, uint32_t b)
@@ -449,7 +453,7 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     }
     ucen = malloc((nu ? nu : 1) * 3 * sizeof *ucen);
     const size_t n_vec = 3 * skl_round8(n) + 4;
-    cen = aligned_alloc(64, (n_vec * sizeof(float) + 63u) & ~(size_t)63u);
+    cen = skl_aligned_alloc((n_vec * sizeof(float) + 63u) & ~(size_t)63u);
     if (!ucen || !cen) goto oom;
 
     cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL, NULL}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
@@ -481,7 +485,7 @@ done:
     free(ucen);
     free(ub);
     free(uw);
-    free(cen);
+    skl_aligned_free(cen);
     return rc;
 }
 
@@ -500,12 +504,12 @@ SKL_API int32_t skl_bind_compute_cor(skl_context *ctx, skl_bind *bind, size_t n_
         if (a >= bind->n_vertices || b >= bind->n_vertices || c >= bind->n_vertices) return SKL_ERR_TRIANGLES;
         if (a == b || b == c || a == c) return SKL_ERR_TRIANGLES;
     }
-    if (pthread_mutex_trylock(&ctx->call_lock) != 0) return SKL_ERR_BUSY;
+    if (!skl_mutex_trylock(&ctx->call_lock)) return SKL_ERR_BUSY;
     float *cen = NULL;
     int32_t rc = compute(ctx, bind, n_triangles, triangles, sigma, subdivide, &cen);
-    pthread_mutex_unlock(&ctx->call_lock);
+    skl_mutex_unlock(&ctx->call_lock);
     if (rc != SKL_OK) return rc;
-    free(bind->cor_centers);
+    skl_aligned_free(bind->cor_centers);
     bind->cor_centers = cen;
     return SKL_OK;
 }

@@ -3,8 +3,8 @@
 #define SKINLAB_INTERNAL_H
 
 #include "skinlab.h"
+#include "platform.h"
 
-#include <pthread.h>
 #include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -105,10 +105,10 @@ typedef void (*skl_kernel_fn)(const skl_kernel_args *args, size_t chunk_begin, s
 typedef struct skl_pool {
     uint32_t n_threads;
     uint32_t n_workers; /* threads actually started */
-    pthread_t *threads;
-    pthread_mutex_t mutex;
-    pthread_cond_t work_cv;
-    pthread_cond_t done_cv;
+    skl_thread *threads;
+    skl_mutex mutex;
+    skl_cond work_cv;
+    skl_cond done_cv;
     uint64_t generation;
     uint32_t pending;
     int stop;
@@ -123,7 +123,7 @@ typedef struct skl_pool {
 struct skl_context {
     uint32_t n_threads;
     uint32_t simd;
-    pthread_mutex_t call_lock;
+    skl_mutex call_lock;
     skl_pool pool;
     float *mats;   /* (SKL_MAX_BONES + 1) x 16, aligned */
     float *dqs;    /* (SKL_MAX_BONES + 1) x 8, aligned */
@@ -159,8 +159,7 @@ void skl_dqs_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_n_scalar(const skl_kernel_args *a, size_t c0, size_t c1);
 
-/* kernels_avx2.c (only called when the CPU has AVX2 and FMA) */
-int skl_cpu_has_avx2(void);
+/* kernels_avx2.c (only called when the CPU has AVX2 and FMA: skl_cpu_has_avx2 in platform.h) */
 void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
@@ -174,7 +173,6 @@ int32_t skl_blocks_build(struct skl_bind *b, size_t *slot_bytes_saved, size_t *b
 void skl_blocks_free(struct skl_bind *b);
 
 /* kernels_avx512.c (called when the CPU has AVX-512F/DQ/VL/BW; chunks without blocks go to the AVX2 kernels) */
-int skl_cpu_has_avx512(void);
 void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_lbs_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);

@@ -6,12 +6,8 @@
  * The 3 floats of a result go out as one 16-byte store whose 4th lane lands on the next vertex (rewritten right
  * after), except for a chunk's last vertex, which another thread's chunk may follow. */
 #include "internal.h"
+#if SKL_X86_64 /* the whole file: x86-64 only (platform.h) */
 #include "avx2_util.h"
-
-int skl_cpu_has_avx2(void) {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-}
 
 AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
     const skl_bind *b = a->bind;
@@ -344,3 +340,7 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
 
 AVX2 void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_scaled_chunks(a, c0, c1, 0); }
 AVX2 void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_scaled_chunks(a, c0, c1, 1); }
+
+#else
+typedef int skl_iso_c_wants_a_declaration; /* in every file, even one with nothing for this CPU */
+#endif

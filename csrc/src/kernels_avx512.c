@@ -5,18 +5,12 @@
  * only adds a faster path. As in kernels_avx2.c only these functions carry the target attribute. Fixed-count loops
  * are unrolled by pragma: GCC -O2 otherwise keeps the accumulator arrays on the stack (measured 4x slower). */
 #include "internal.h"
+#if SKL_X86_64 /* the whole file: x86-64 only (platform.h) */
 
 #include <immintrin.h>
 
 #define AVX512 __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")))
 #define AVX512_INLINE static inline __attribute__((always_inline, target("avx512f,avx512dq,avx512vl,avx512bw,avx2,fma")))
-
-int skl_cpu_has_avx512(void)
-{
-    __builtin_cpu_init();
-    return skl_cpu_has_avx2() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw");
-}
 
 /* Permutations between 16 xyz triples (3 registers, as stored) and x, y, z registers (lane l = vertex l). */
 typedef struct soa_perm {
@@ -459,3 +453,7 @@ AVX512 void skl_blend_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { r
 AVX512 void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_BLEND, 1); }
 AVX512 void skl_cor_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_COR, 0); }
 AVX512 void skl_cor_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks(a, c0, c1, M_COR, 1); }
+
+#else
+typedef int skl_iso_c_wants_a_declaration; /* in every file, even one with nothing for this CPU */
+#endif

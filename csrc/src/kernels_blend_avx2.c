@@ -4,6 +4,7 @@
  * gives both LBS's matrix and the blended quaternion. The small load/store/transpose helpers are
  * shared with kernels_avx2.c (avx2_util.h). */
 #include "internal.h"
+#if SKL_X86_64 /* the whole file: x86-64 only (platform.h) */
 #include "avx2_util.h"
 
 AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, const int with_normals) {
@@ -152,3 +153,7 @@ AVX2_INLINE void blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
 
 AVX2 void skl_blend_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { blend_chunks(a, c0, c1, 0); }
 AVX2 void skl_blend_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { blend_chunks(a, c0, c1, 1); }
+
+#else
+typedef int skl_iso_c_wants_a_declaration; /* in every file, even one with nothing for this CPU */
+#endif

@@ -17,22 +17,21 @@ static void drain(skl_pool *pool)
     }
 }
 
-static void *worker_main(void *arg)
+static void worker_main(void *arg)
 {
     skl_pool *pool = arg;
     uint64_t seen = 0;
-    pthread_mutex_lock(&pool->mutex);
+    skl_mutex_lock(&pool->mutex);
     for (;;) {
-        while (!pool->stop && pool->generation == seen) pthread_cond_wait(&pool->work_cv, &pool->mutex);
+        while (!pool->stop && pool->generation == seen) skl_cond_wait(&pool->work_cv, &pool->mutex);
         if (pool->stop) break;
         seen = pool->generation;
-        pthread_mutex_unlock(&pool->mutex);
+        skl_mutex_unlock(&pool->mutex);
         drain(pool);
-        pthread_mutex_lock(&pool->mutex);
-        if (--pool->pending == 0) pthread_cond_signal(&pool->done_cv);
+        skl_mutex_lock(&pool->mutex);
+        if (--pool->pending == 0) skl_cond_signal(&pool->done_cv);
     }
-    pthread_mutex_unlock(&pool->mutex);
-    return NULL;
+    skl_mutex_unlock(&pool->mutex);
 }
 
 int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads)
@@ -47,24 +46,24 @@ int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads)
     pool->args = NULL;
     pool->n_chunks = 0;
     atomic_init(&pool->next_chunk, 0);
-    if (pthread_mutex_init(&pool->mutex, NULL) != 0) return SKL_ERR_THREADS;
-    if (pthread_cond_init(&pool->work_cv, NULL) != 0) {
-        pthread_mutex_destroy(&pool->mutex);
+    if (skl_mutex_init(&pool->mutex) != 0) return SKL_ERR_THREADS;
+    if (skl_cond_init(&pool->work_cv) != 0) {
+        skl_mutex_destroy(&pool->mutex);
         return SKL_ERR_THREADS;
     }
-    if (pthread_cond_init(&pool->done_cv, NULL) != 0) {
-        pthread_cond_destroy(&pool->work_cv);
-        pthread_mutex_destroy(&pool->mutex);
+    if (skl_cond_init(&pool->done_cv) != 0) {
+        skl_cond_destroy(&pool->work_cv);
+        skl_mutex_destroy(&pool->mutex);
         return SKL_ERR_THREADS;
     }
     if (n_threads > 1) {
-        pool->threads = calloc(n_threads - 1, sizeof(pthread_t));
+        pool->threads = calloc(n_threads - 1, sizeof(skl_thread));
         if (!pool->threads) {
             skl_pool_stop(pool);
             return SKL_ERR_OUT_OF_MEMORY;
         }
         for (uint32_t i = 0; i + 1 < n_threads; i++) {
-            if (pthread_create(&pool->threads[i], NULL, worker_main, pool) != 0) {
+            if (skl_thread_start(&pool->threads[i], worker_main, pool) != 0) {
                 skl_pool_stop(pool);
                 return SKL_ERR_THREADS;
             }
@@ -76,17 +75,17 @@ int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads)
 
 void skl_pool_stop(skl_pool *pool)
 {
-    pthread_mutex_lock(&pool->mutex);
+    skl_mutex_lock(&pool->mutex);
     pool->stop = 1;
-    pthread_cond_broadcast(&pool->work_cv);
-    pthread_mutex_unlock(&pool->mutex);
-    for (uint32_t i = 0; i < pool->n_workers; i++) pthread_join(pool->threads[i], NULL);
+    skl_cond_broadcast(&pool->work_cv);
+    skl_mutex_unlock(&pool->mutex);
+    for (uint32_t i = 0; i < pool->n_workers; i++) skl_thread_join(pool->threads[i]);
     free(pool->threads);
     pool->threads = NULL;
     pool->n_workers = 0;
-    pthread_cond_destroy(&pool->done_cv);
-    pthread_cond_destroy(&pool->work_cv);
-    pthread_mutex_destroy(&pool->mutex);
+    skl_cond_destroy(&pool->done_cv);
+    skl_cond_destroy(&pool->work_cv);
+    skl_mutex_destroy(&pool->mutex);
 }
 
 void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args, size_t n_chunks)
@@ -101,7 +100,7 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
      * busy, where interleaved short tasks measured up to 2x slower once the kernels were memory-bound. A few
      * ranges a thread are left for load balancing. */
     const size_t task = n_chunks / ((size_t)SKL_TASKS_PER_THREAD * pool->n_threads);
-    pthread_mutex_lock(&pool->mutex);
+    skl_mutex_lock(&pool->mutex);
     pool->task = task > SKL_MIN_TASK_CHUNKS ? task : SKL_MIN_TASK_CHUNKS;
     pool->fn = fn;
     pool->args = args;
@@ -109,10 +108,10 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
     atomic_store_explicit(&pool->next_chunk, 0, memory_order_relaxed);
     pool->pending = pool->n_workers;
     pool->generation++;
-    pthread_cond_broadcast(&pool->work_cv);
-    pthread_mutex_unlock(&pool->mutex);
+    skl_cond_broadcast(&pool->work_cv);
+    skl_mutex_unlock(&pool->mutex);
     drain(pool);
-    pthread_mutex_lock(&pool->mutex);
-    while (pool->pending > 0) pthread_cond_wait(&pool->done_cv, &pool->mutex);
-    pthread_mutex_unlock(&pool->mutex);
+    skl_mutex_lock(&pool->mutex);
+    while (pool->pending > 0) skl_cond_wait(&pool->done_cv, &pool->mutex);
+    skl_mutex_unlock(&pool->mutex);
 }

@@ -6,7 +6,19 @@
 #include "skinlab.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <time.h>
+
+#if defined(_WIN32)
+/* The Windows C runtime has _putenv_s in place of POSIX's setenv (an empty value removes the variable). The tests
+ * and skinlab.dll share msvcrt's environment, so the library's getenv sees the change. */
+static inline int setenv(const char *name, const char *value, int overwrite)
+{
+    if (!overwrite && getenv(name)) return 0;
+    return _putenv_s(name, value);
+}
+static inline int unsetenv(const char *name) { return _putenv_s(name, ""); }
+#endif
 
 static int g_passed, g_failed, g_current_failed;
 

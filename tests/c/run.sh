@@ -1,7 +1,9 @@
 #!/bin/bash
 # tests/c/run.sh - the C library's checks.
-#   tests/c/run.sh              all: plain tests, ASan+UBSan tests, valgrind, a bounded libFuzzer run
-#   tests/c/run.sh plain|asan|valgrind
+#   tests/c/run.sh              all: plain tests, ASan+UBSan tests, valgrind, a bounded libFuzzer run, cross
+#   tests/c/run.sh plain|asan|valgrind|cross
+#     cross: the shipped libraries of build/dist/ (make -C csrc dist): linux-x64 natively, linux-arm64 under
+#     qemu-aarch64, windows-x64 under wine; each at its default SIMD level and with SKINLAB_SIMD=scalar
 #   tests/c/run.sh fuzz [SECONDS]   (default $SKINLAB_FUZZ_SECONDS, else 20)
 # Exits non-zero on any failure.
 set -euo pipefail
@@ -12,7 +14,7 @@ mkdir -p "$OUT"
 # The closing line of a test run must read exactly "N passed, 0 failed".
 check_summary() {
   local log=$1
-  if ! tail -n 1 "$log" | grep -Eqx '[0-9]+ passed, 0 failed'; then
+  if ! tail -n 1 "$log" | tr -d '\r' | grep -Eqx '[0-9]+ passed, 0 failed'; then  # \r: Windows programs
     echo "FAILED: $log does not end with 'N passed, 0 failed'" >&2
     return 1
   fi
@@ -66,6 +68,41 @@ run_valgrind() {
   check_summary "$OUT/methods-valgrind.log"
 }
 
+# One test program of another platform at its default SIMD level and with SKINLAB_SIMD=scalar: "$1" names the
+# platform, the rest is the command line, ending with the program.
+run_levels() {
+  local name=$1; shift
+  local prog="${*: -1}" level log
+  prog=${prog##*/}
+  for level in default scalar; do
+    log="$OUT/cross-$name-$prog-$level.log"
+    if [ "$level" = default ]; then "$@" > "$log" 2>&1 || { cat "$log"; return 1; }
+    else SKINLAB_SIMD=$level "$@" > "$log" 2>&1 || { cat "$log"; return 1; }; fi
+    check_summary "$log" || return 1  # (errexit is off in a function called before ||)
+    echo "   $name $prog ($level): $(tail -n 1 "$log" | tr -d '\r')"
+  done
+}
+
+run_cross() {
+  echo "== C tests of the shipped libraries (build/dist): linux-x64, linux-arm64 under qemu, windows-x64 under wine"
+  make -s -C csrc -j2 lib test dist-linux-x64 dist-test-linux-arm64 dist-test-windows-x64
+  local prog
+  # The host's test programs against the glibc-2.28 build (LD_LIBRARY_PATH comes before their RUNPATH).
+  for prog in test_skinlab test_methods; do
+    run_levels linux-x64 env LD_LIBRARY_PATH=build/dist/linux-x64 "build/tests/$prog" || return 1
+  done
+  # qemu-user runs the arm64 programs with Debian's arm64 libc as their root.
+  for prog in test_skinlab test_methods; do
+    run_levels linux-arm64 qemu-aarch64 -L /usr/aarch64-linux-gnu "build/dist/linux-arm64/tests/$prog" || return 1
+  done
+  # wine: a prefix of our own in build/ (made on first use, about 30 s); skinlab.dll sits beside the programs.
+  export WINEPREFIX="$PWD/build/wine" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
+  [ -f "$WINEPREFIX/system.reg" ] || wineboot -i > "$OUT/wineboot.log" 2>&1 || { cat "$OUT/wineboot.log"; return 1; }
+  for prog in test_skinlab test_methods; do
+    run_levels windows-x64 wine "build/dist/windows-x64/tests/$prog.exe" || return 1
+  done
+}
+
 run_fuzz() {
   local secs=${1:-${SKINLAB_FUZZ_SECONDS:-20}}
   echo "== libFuzzer (${secs} s)"
@@ -85,7 +122,8 @@ case "${1:-all}" in
   asan) run_asan ;;
   valgrind) run_valgrind ;;
   fuzz) run_fuzz "${2:-}" ;;
-  all) run_plain; run_asan; run_valgrind; run_fuzz "${2:-}" ;;
-  *) echo "usage: tests/c/run.sh [all|plain|asan|valgrind|fuzz [SECONDS]]" >&2; exit 2 ;;
+  cross) run_cross ;;
+  all) run_plain; run_asan; run_valgrind; run_fuzz "${2:-}"; run_cross ;;
+  *) echo "usage: tests/c/run.sh [all|plain|asan|valgrind|cross|fuzz [SECONDS]]" >&2; exit 2 ;;
 esac
 echo "tests/c/run.sh ${1:-all}: OK"
