@@ -4,6 +4,8 @@
 #   ./build.sh test     build, then run every test: C (plain, sanitizers, valgrind, fuzz), Python binding, Blender
 #   ./build.sh bench    build, then run the kernel and Blender benchmarks (results in build/bench/)
 #   ./build.sh demo     build, then render the default LBS-vs-DQS comparison into out/
+#   ./build.sh soak     build, then the long soak run: 50,000 random steps on Blender 5.2 from fresh seeds, each
+#                       checked against Blender's own Armature modifier (tests/soak/README.md; ARGS go to its driver)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 JOBS="$(nproc 2>/dev/null || echo 2)"
@@ -40,5 +42,6 @@ case "${1:-build}" in
   test) run_tests ;;
   bench) build; bench/run.sh ;;
   demo) ensure_toolchain; build; tools/demo.sh ;;
-  *) echo "usage: ./build.sh [build|test|bench|demo]" >&2; exit 2 ;;
+  soak) build; shift; python3 tests/soak/driver.py --blender sid --steps 50000 --fresh "$@" ;;
+  *) echo "usage: ./build.sh [build|test|bench|demo|soak]" >&2; exit 2 ;;
 esac
