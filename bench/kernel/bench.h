@@ -38,11 +38,13 @@ bench_set_stats bench_mesh_set_stats(const bench_mesh *mesh);
  * translations (up to 10% of the extent), from a fixed seed. Caller frees. */
 float *bench_poses(size_t n_bones, size_t n_poses, double extent, uint64_t seed);
 
-/* Streaming reference: a pool of n_threads threads that together read `read_bytes` and write `write_bytes`
- * (memcpy for the overlap, a read loop for the rest), so one call moves what one deform must move. */
+/* Streaming reference: a pool of n_threads threads that together read `read_bytes` and write `write_bytes` in one
+ * pass (each thread its slice of both, the reads spread between the writes), so one call moves what one deform must
+ * move. nontemporal: the stores bypass the cache (where the CPU has AVX2; else plain stores). */
 typedef struct bench_stream bench_stream;
 bench_stream *bench_stream_create(unsigned n_threads, size_t read_bytes, size_t write_bytes);
-void bench_stream_run(bench_stream *s);
+int bench_stream_has_nontemporal(const bench_stream *s);
+void bench_stream_run(bench_stream *s, int nontemporal);
 void bench_stream_destroy(bench_stream *s);
 
 /* Reference results in double for a sample of vertices; largest errors against the kernel's output. */
@@ -62,5 +64,8 @@ void *bench_alloc(size_t bytes); /* 64-byte aligned, zeroed (pages touched); exi
 /* splitmix64: small, fixed-seed, reproducible everywhere. */
 uint64_t bench_rand_u64(uint64_t *state);
 double bench_rand01(uint64_t *state); /* [0, 1) */
+/* Fisher-Yates: a new order of v[0..n) from the generator (the benchmark shuffles its cases every round, so no case
+ * always follows the same neighbour). */
+void bench_shuffle(int *v, int n, uint64_t *state);
 
 #endif

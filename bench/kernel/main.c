@@ -4,9 +4,9 @@
  *
  * For each mesh (a synthetic tree tube; a real character tiled), each output set (positions; positions+normals),
  * each thread count (one context each) and each SIMD level (default; SKL_CONTEXT_FORCE_AVX2 where the default is
- * AVX-512; SKL_CONTEXT_FORCE_SCALAR), the cases of one group (stream, LBS, DQS) are timed round-robin, so drifting
- * machine load hits them alike: warm-up rounds first, then the median of R rounds. Writes OUT/kernel.json and
- * OUT/kernel.md. */
+ * AVX-512; SKL_CONTEXT_FORCE_SCALAR), the cases of one group (the stream's two variants, LBS, DQS) are timed in an
+ * order shuffled every round, so drifting machine load hits them alike and no case always follows the same
+ * neighbour: warm-up rounds first, then the median of R rounds. Writes OUT/kernel.json and OUT/kernel.md. */
 #define _DEFAULT_SOURCE /* getloadavg */
 #define _POSIX_C_SOURCE 200809L
 #include "bench.h"
@@ -33,7 +33,7 @@
 #define MAX_RUNS 101
 #define MAX_THREADS 8 /* thread counts, not threads */
 #define MAX_LEVELS 3  /* SIMD levels timed: default, forced AVX2 (only where the default is AVX-512), forced scalar */
-#define MAX_CASES (1 + 2 * MAX_LEVELS)
+#define MAX_CASES (2 + 2 * MAX_LEVELS)
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
@@ -49,7 +49,8 @@ typedef struct options {
     const char *out_dir;
 } options;
 
-enum { KIND_STREAM = -1 }; /* else an skl_method */
+/* else an skl_method; KIND_STREAM's result is the faster of the two stream variants */
+enum { KIND_STREAM = -1, KIND_STREAM_NT = -2 };
 
 /* The SIMD levels timed, decided at run time from the default context: level 0 is the default (flags 0), the
  * others forced. The stream is timed once a group and belongs to no level. */
@@ -68,6 +69,7 @@ typedef struct result {
     unsigned threads;
     unsigned simd; /* what the context reported */
     double median_ms, min_ms;
+    double stream_plain_ms, stream_nt_ms; /* the stream's two variants (medians; 0: not timed) */
     size_t bytes_read, bytes_written;
 } result;
 
@@ -311,7 +313,8 @@ static void run_checks(int mi_index, const mesh_info *mi, const skl_bind *b, int
             free(p[i][j]), free(nr[i][j]);
 }
 
-/* One group: the stream and LBS and DQS at each level on one thread count, timed round-robin. The stream moves the
+/* One group: the stream (both variants) and LBS and DQS at each level on one thread count, in an order shuffled
+ * every round. The stream moves the
  * bytes the default kernels read (skl_bind_memory_bytes), the reference of every level's "of stream". */
 static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int normals,
                       skl_context *ctx[MAX_LEVELS], unsigned threads, const float *poses, int runs)
@@ -326,17 +329,23 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
         fprintf(stderr, "bench: cannot start the stream pool\n");
         exit(1);
     }
-    int kinds[MAX_CASES] = {KIND_STREAM}, level[MAX_CASES] = {0}, n_cases = 1;
+    int kinds[MAX_CASES] = {KIND_STREAM, KIND_STREAM_NT}, level[MAX_CASES] = {0}, n_cases = 2;
     for (int lv = 0; lv < g_n_levels; lv++)
         for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++)
             kinds[n_cases] = method, level[n_cases++] = lv;
     static double t[MAX_CASES][MAX_RUNS];
+    int order[MAX_CASES];
+    for (int c = 0; c < n_cases; c++)
+        order[c] = c;
+    uint64_t rng = SEED + threads + 17u * (uint64_t)normals + 131u * (uint64_t)mi_index;
     for (int r = -WARMUP; r < runs; r++) {
         const float *mtx = poses + 12 * m->n_bones * (size_t)((r + WARMUP) % N_POSES);
-        for (int c = 0; c < n_cases; c++) {
+        bench_shuffle(order, n_cases, &rng); /* no case always follows the same neighbour */
+        for (int oc = 0; oc < n_cases; oc++) {
+            const int c = order[oc];
             double t0 = bench_now();
-            if (kinds[c] == KIND_STREAM)
-                bench_stream_run(s);
+            if (kinds[c] == KIND_STREAM || kinds[c] == KIND_STREAM_NT)
+                bench_stream_run(s, kinds[c] == KIND_STREAM_NT);
             else
                 deform_or_die(ctx[level[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
             double dt = 1e3 * (bench_now() - t0);
@@ -344,15 +353,32 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
                 t[c][r] = dt;
         }
     }
+    double stream_ms[2], stream_min[2];
     for (int c = 0; c < n_cases; c++) {
+        const double mn = min_of(t[c], runs), md = median(t[c], runs);
+        if (c < 2) {
+            stream_ms[c] = md, stream_min[c] = mn;
+            continue;
+        }
         result *res = &g_results[g_n_results++];
         res->mesh = mi_index, res->normals = normals, res->level = level[c], res->kind = kinds[c];
         res->threads = threads;
-        res->simd = kinds[c] == KIND_STREAM ? SKL_SIMD_SCALAR : skl_context_simd(ctx[level[c]]);
-        res->min_ms = min_of(t[c], runs);
-        res->median_ms = median(t[c], runs);
+        res->simd = skl_context_simd(ctx[level[c]]);
+        res->min_ms = mn;
+        res->median_ms = md;
         res->bytes_read = bytes_read, res->bytes_written = bytes_written;
     }
+    /* the limit: the faster stream variant (non-temporal stores only where the CPU has them) */
+    const int nt = bench_stream_has_nontemporal(s) && stream_ms[1] < stream_ms[0];
+    result *res = &g_results[g_n_results++];
+    res->mesh = mi_index, res->normals = normals, res->level = 0, res->kind = KIND_STREAM;
+    res->threads = threads;
+    res->simd = SKL_SIMD_SCALAR;
+    res->median_ms = stream_ms[nt];
+    res->min_ms = stream_min[nt] < stream_min[!nt] || !bench_stream_has_nontemporal(s) ? stream_min[nt] : stream_min[!nt];
+    res->stream_plain_ms = stream_ms[0];
+    res->stream_nt_ms = bench_stream_has_nontemporal(s) ? stream_ms[1] : 0.0;
+    res->bytes_read = bytes_read, res->bytes_written = bytes_written;
     bench_stream_destroy(s);
     free(pos);
     free(nrm);
@@ -446,8 +472,11 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
     fprintf(f, "],\n  \"levels\": [");
     for (int i = 0; i < g_n_levels; i++)
         fprintf(f, "%s\"%s\"", i ? ", " : "", g_levels[i].key);
-    fprintf(f, "],\n  \"stream_reference\": \"memcpy of min(read, write) bytes plus a read loop over the rest (or a "
-               "fill), on a persistent pool of the same thread count; read = skl_bind_memory_bytes + 48 bytes a bone, "
+    fprintf(f, "],\n  \"stream_reference\": \"one pass, each thread over its slice of the input and of the output, "
+               "every input line read once (summed) and every output line written once, the reads spread between "
+               "the writes; timed with plain and with non-temporal stores, the faster median is the limit (both in "
+               "stream_plain_ms, stream_nontemporal_ms); a persistent pool of the same thread count; read = "
+               "skl_bind_memory_bytes + 48 bytes a bone, "
                "written = 12 (24 with normals) bytes a vertex: the bytes the default kernels read (with AVX-512 the "
                "shared-bone blocks in place of the slots they replace); the forced levels' fraction_of_stream uses "
                "the same reference\",\n  \"meshes\": [\n");
@@ -473,11 +502,14 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
                    "\"mverts_per_s\": %.2f, \"bytes_read\": %zu, \"bytes_written\": %zu, \"fraction_of_stream\": %.4f",
                 meshes[r->mesh].mesh.name, outputs_name(r->normals), kind_name(r->kind), r->threads,
                 r->kind == KIND_STREAM ? "none" : g_levels[r->level].key,
-                r->kind == KIND_STREAM ? "memcpy" : simd_name(r->simd), r->median_ms, r->min_ms,
+                r->kind == KIND_STREAM ? "one-pass" : simd_name(r->simd), r->median_ms, r->min_ms,
                 (double)meshes[r->mesh].mesh.n_vertices / (1e3 * r->median_ms), r->bytes_read, r->bytes_written,
                 st->median_ms / r->median_ms);
         if (r->kind == SKL_METHOD_DQS)
             fprintf(f, ", \"dqs_over_lbs\": %.4f", r->median_ms / lbs->median_ms);
+        if (r->kind == KIND_STREAM)
+            fprintf(f, ", \"stream_plain_ms\": %.4f, \"stream_nontemporal_ms\": %.4f", r->stream_plain_ms,
+                    r->stream_nt_ms);
         fprintf(f, "}%s\n", i + 1 < g_n_results ? "," : "");
     }
     fprintf(f, "  ],\n  \"checks\": [\n");
@@ -520,9 +552,10 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                "the end); %s; %s, `%s`.\n", cpu, sysconf(_SC_NPROCESSORS_ONLN), g_load[0], g_load[1], date,
             BENCH_COMPILER, BENCH_CFLAGS);
     fprintf(f, "Poses: rigid (random rotation up to 90 degrees and translation per bone, fixed seed), so DQS takes its "
-               "no-scale path. Median of %d rounds after %d warm-up rounds; stream, LBS and DQS timed round-robin. "
-               "\"of stream\" = streaming-reference time / kernel time (1.0 = as fast as plain memcpy of the same "
-               "bytes on the same threads).\n",
+               "no-scale path. Median of %d rounds after %d warm-up rounds; the stream (two variants), LBS and DQS "
+               "timed in an order shuffled every round. \"of stream\" = streaming-reference time / kernel time (1.0 "
+               "= as fast as the fastest one-pass loop that reads the same bytes and writes the same bytes, with or "
+               "without non-temporal stores, on the same threads).\n",
             o->runs, WARMUP);
     fprintf(f, "Kernels: the default context's (%s)", simd_name(g_default_simd));
     for (int lv = 1; lv < g_n_levels; lv++)
@@ -547,7 +580,8 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                 (double)find(mi, 1, o->threads[0], 0, KIND_STREAM)->bytes_read / 1e6,
                 (double)find(mi, 1, o->threads[0], 0, KIND_STREAM)->bytes_written / 1e6);
         fprintf(f, "| outputs | threads | kernels | LBS ms | LBS Mvert/s | LBS of stream | DQS ms | DQS Mvert/s | "
-                   "DQS of stream | DQS/LBS | stream ms |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+                   "DQS of stream | DQS/LBS | stream ms | stream plain / NT ms |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (int nr = 0; nr < 2; nr++)
             for (int lv = 0; lv < g_n_levels; lv++)
                 for (int ti = 0; ti < o->n_threads; ti++) {
@@ -555,10 +589,10 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                     const result *l = find(mi, nr, th, lv, SKL_METHOD_LBS), *d = find(mi, nr, th, lv, SKL_METHOD_DQS),
                                  *s = find(mi, nr, th, lv, KIND_STREAM);
                     double mv = (double)m->mesh.n_vertices / 1e3;
-                    fprintf(f, "| %s | %u | %s | %.2f | %.0f | %.2f | %.2f | %.0f | %.2f | %.2f | %.2f |\n",
+                    fprintf(f, "| %s | %u | %s | %.2f | %.0f | %.2f | %.2f | %.0f | %.2f | %.2f | %.2f | %.2f / %.2f |\n",
                             outputs_name(nr), th, simd_name(l->simd), l->median_ms, mv / l->median_ms,
                             s->median_ms / l->median_ms, d->median_ms, mv / d->median_ms, s->median_ms / d->median_ms,
-                            d->median_ms / l->median_ms, s->median_ms);
+                            d->median_ms / l->median_ms, s->median_ms, s->stream_plain_ms, s->stream_nt_ms);
                 }
     }
     fprintf(f, "\n## Best round of %d (the least disturbed by other load; the targets use the medians above)\n\n"

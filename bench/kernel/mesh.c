@@ -42,6 +42,16 @@ double bench_rand01(uint64_t *state)
     return (double)(bench_rand_u64(state) >> 11) * (1.0 / 9007199254740992.0);
 }
 
+void bench_shuffle(int *v, int n, uint64_t *state)
+{
+    for (int i = n - 1; i > 0; i--) {
+        const int j = (int)(bench_rand_u64(state) % (uint64_t)(i + 1));
+        const int x = v[i];
+        v[i] = v[j];
+        v[j] = x;
+    }
+}
+
 static void normalize3(double v[3])
 {
     double len = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);

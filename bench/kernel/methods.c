@@ -181,16 +181,26 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *
         fprintf(stderr, "bench_methods: cannot start the stream pool\n");
         exit(1);
     }
-    static double t[N_KINDS][MAX_RUNS];
+    static double t[N_KINDS][MAX_RUNS], t_nt[MAX_RUNS];
+    int order[N_KINDS + 1]; /* the cases, N_KINDS = the stream with non-temporal stores; shuffled every round */
+    for (int k = 0; k <= N_KINDS; k++) order[k] = k;
+    uint64_t rng = 0x5EED5EEDu + threads + (uint64_t)normals;
     for (int r = -WARMUP; r < runs; r++) {
         const float *mtx = poses + 12 * m->n_bones * (size_t)((r + WARMUP) % N_POSES);
         float *stretched = bench_alloc(12 * m->n_bones * sizeof(float));
         memcpy(stretched, mtx, 12 * m->n_bones * sizeof(float));
         for (int i = 0; i < 3; i++) stretched[12 * 3 + 4 * i + 1] *= 1.2f; /* bone 3's y column */
-        for (int k = 0; k < N_KINDS; k++) {
+        bench_shuffle(order, N_KINDS + 1, &rng);
+        for (int c = 0; c <= N_KINDS; c++) {
+            const int k = order[c];
             const double t0 = bench_now();
+            if (k == N_KINDS) {
+                bench_stream_run(s, 1);
+                if (r >= 0) t_nt[r] = 1e3 * (bench_now() - t0);
+                continue;
+            }
             if (k == KIND_STREAM) {
-                bench_stream_run(s);
+                bench_stream_run(s, 0);
             } else {
                 const skl_bind *bk = k == KIND_PAINTED ? painted : k == KIND_REGION ? region : b;
                 const int32_t method = k == KIND_PAINTED || k == KIND_REGION ? SKL_METHOD_BLEND
@@ -206,6 +216,12 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *
     }
     row w = {normals, threads, {0}, {0}};
     for (int k = 0; k < N_KINDS; k++) w.median_ms[k] = median_min(t[k], runs, &w.min_ms[k]);
+    double nt_min;
+    const double nt = median_min(t_nt, runs, &nt_min);
+    if (bench_stream_has_nontemporal(s) && nt < w.median_ms[KIND_STREAM]) { /* the faster variant is the limit */
+        w.median_ms[KIND_STREAM] = nt;
+        w.min_ms[KIND_STREAM] = nt_min;
+    }
     bench_stream_destroy(s);
     free(pos);
     free(nrm);

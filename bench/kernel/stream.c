@@ -1,8 +1,13 @@
-/* stream.c - the streaming reference: move the bytes one deform must move, with plain copies, on n threads.
+/* stream.c - the streaming reference: the fastest plain loop that moves the bytes one deform must move.
  *
- * A deform reads its bind and the matrices and writes the outputs; no kernel can beat memory doing just that. Here
- * each thread takes an equal slice: memcpy for the part that is both read and written, a read loop for the rest.
- * The pool is persistent (like the library's) so thread start-up is not timed. */
+ * A deform reads its bind and the matrices and writes the outputs, in one pass; no kernel can beat memory doing just
+ * that. So the reference is one pass too: each thread takes an equal slice of the input and of the output and walks
+ * both together, reading each input line once (summed into registers, so the loads stay) and writing each output line
+ * once (the running sums, so the stores depend on the loads), the reads spread evenly between the writes as a
+ * kernel's are. Two variants: plain stores, and non-temporal stores (which skip reading the output lines into the
+ * cache first); the benchmark times both and takes the faster as the limit. The loops use 32-byte AVX2 loads and
+ * stores where the CPU has them, 8-byte words elsewhere. The pool is persistent (like the library's) so thread
+ * start-up is not timed. */
 #define _POSIX_C_SOURCE 200809L
 #include "bench.h"
 
@@ -11,15 +16,24 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define STREAM_X86 1
+#endif
+
+#define LINE 64u
+
 struct bench_stream {
     unsigned n_threads;
-    unsigned char *src; /* read_bytes */
-    unsigned char *dst; /* write_bytes */
-    size_t read_bytes, write_bytes;
+    unsigned char *src; /* read_bytes, rounded up to whole lines */
+    unsigned char *dst; /* write_bytes, rounded up to whole lines */
+    size_t read_lines, write_lines;
+    int nontemporal; /* the variant of the current run */
+    int avx2;
     pthread_t *threads;
     pthread_barrier_t start, done;
     int quit;
-    uint64_t sink[64]; /* one slot a thread, 8 apart: keeps the read loop from being optimised away */
+    uint64_t sink[64]; /* one slot a thread, 8 apart */
 };
 
 typedef struct worker_arg {
@@ -29,38 +43,81 @@ typedef struct worker_arg {
 
 static worker_arg g_args[256];
 
-static size_t slice(size_t total, unsigned n, unsigned i)
+/* Line range [*l0, *l1) of thread i of n over `lines`. */
+static void slice(size_t lines, unsigned n, unsigned i, size_t *l0, size_t *l1)
 {
-    return total / n * i & ~(size_t)63; /* cache-line aligned slice starts; the last slice takes the remainder */
+    *l0 = lines * i / n;
+    *l1 = lines * (i + 1) / n;
+}
+
+#ifdef STREAM_X86
+/* One pass over in[0..n_in) lines and out[0..n_out) lines: before each output line, the input lines due by then
+ * (Bresenham: n_in / n_out each, one more where the remainder says). */
+__attribute__((target("avx2"))) static uint64_t pass_avx2(const unsigned char *in, size_t n_in, unsigned char *out,
+                                                          size_t n_out, int nt)
+{
+    __m256i a0 = _mm256_setzero_si256(), a1 = a0;
+    const size_t q = n_in / n_out, rem = n_in % n_out;
+    size_t err = 0, r = 0;
+    for (size_t w = 0; w < n_out; w++) {
+        size_t take = q;
+        err += rem;
+        if (err >= n_out) err -= n_out, take++;
+        for (size_t e = 0; e < take; e++, r++) {
+            const __m256i *p = (const __m256i *)(const void *)(in + LINE * r);
+            a0 = _mm256_add_epi64(a0, _mm256_load_si256(p));
+            a1 = _mm256_xor_si256(a1, _mm256_load_si256(p + 1));
+        }
+        __m256i *o = (__m256i *)(void *)(out + LINE * w);
+        if (nt) {
+            _mm256_stream_si256(o, a0);
+            _mm256_stream_si256(o + 1, a1);
+        } else {
+            _mm256_store_si256(o, a0);
+            _mm256_store_si256(o + 1, a1);
+        }
+    }
+    if (nt) _mm_sfence();
+    a0 = _mm256_add_epi64(a0, a1);
+    return (uint64_t)_mm256_extract_epi64(a0, 0) + (uint64_t)_mm256_extract_epi64(a0, 3);
+}
+#endif
+
+/* The same with 8-byte words (no non-temporal variant: plain C has no such store). */
+static uint64_t pass_plain(const unsigned char *in, size_t n_in, unsigned char *out, size_t n_out)
+{
+    uint64_t a[8] = {0};
+    const size_t q = n_in / n_out, rem = n_in % n_out;
+    size_t err = 0, r = 0;
+    for (size_t w = 0; w < n_out; w++) {
+        size_t take = q;
+        err += rem;
+        if (err >= n_out) err -= n_out, take++;
+        for (size_t e = 0; e < take; e++, r++) {
+            uint64_t v[8];
+            memcpy(v, in + LINE * r, sizeof v);
+            for (int k = 0; k < 8; k++) a[k] += v[k];
+        }
+        memcpy(out + LINE * w, a, sizeof a);
+    }
+    return a[0] + a[7];
 }
 
 static void stream_slice(bench_stream *s, unsigned i)
 {
-    unsigned n = s->n_threads;
-    size_t both = s->read_bytes < s->write_bytes ? s->read_bytes : s->write_bytes;
-    size_t c0 = slice(both, n, i), c1 = i + 1 == n ? both : slice(both, n, i + 1);
-    memcpy(s->dst + c0, s->src + c0, c1 - c0);
-    if (s->write_bytes > both) { /* more written than read: the rest is a plain fill */
-        size_t w = s->write_bytes - both;
-        size_t w0 = slice(w, n, i), w1 = i + 1 == n ? w : slice(w, n, i + 1);
-        memset(s->dst + both + w0, (int)i, w1 - w0);
-    }
-    size_t r = s->read_bytes - both; /* more read than written: a read loop over the rest */
-    size_t r0 = slice(r, n, i) & ~(size_t)7, r1 = i + 1 == n ? r : slice(r, n, i + 1);
-    const unsigned char *p = s->src + both;
-    uint64_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
-    size_t j = r0;
-    for (; j + 32 <= r1; j += 32) {
-        uint64_t w[4];
-        memcpy(w, p + j, sizeof w);
-        a0 += w[0];
-        a1 ^= w[1];
-        a2 += w[2];
-        a3 ^= w[3];
-    }
-    for (; j < r1; j++)
-        a0 += p[j];
-    s->sink[(i * 8u) % 64u] += a0 + a1 + a2 + a3;
+    size_t i0, i1, o0, o1;
+    slice(s->read_lines, s->n_threads, i, &i0, &i1);
+    slice(s->write_lines, s->n_threads, i, &o0, &o1);
+    if (o1 == o0) return;
+    const unsigned char *in = s->src + LINE * i0;
+    unsigned char *out = s->dst + LINE * o0;
+    uint64_t sum;
+#ifdef STREAM_X86
+    if (s->avx2) sum = pass_avx2(in, i1 - i0, out, o1 - o0, s->nontemporal);
+    else
+#endif
+        sum = pass_plain(in, i1 - i0, out, o1 - o0);
+    s->sink[(i * 8u) % 64u] += sum;
 }
 
 static void *worker(void *arg)
@@ -77,18 +134,22 @@ static void *worker(void *arg)
 
 bench_stream *bench_stream_create(unsigned n_threads, size_t read_bytes, size_t write_bytes)
 {
-    if (n_threads < 1 || n_threads > 256)
+    if (n_threads < 1 || n_threads > 256 || write_bytes == 0)
         return NULL;
     bench_stream *s = calloc(1, sizeof *s);
     if (!s)
         return NULL;
     s->n_threads = n_threads;
-    s->read_bytes = read_bytes;
-    s->write_bytes = write_bytes;
-    s->src = bench_alloc(read_bytes);
-    s->dst = bench_alloc(write_bytes);
-    for (size_t i = 0; i < read_bytes; i += 4096)
+    s->read_lines = (read_bytes + LINE - 1) / LINE;
+    s->write_lines = (write_bytes + LINE - 1) / LINE;
+    s->src = bench_alloc(LINE * s->read_lines);
+    s->dst = bench_alloc(LINE * s->write_lines);
+    for (size_t i = 0; i < LINE * s->read_lines; i += 4096)
         s->src[i] = (unsigned char)(i >> 12);
+#ifdef STREAM_X86
+    __builtin_cpu_init();
+    s->avx2 = __builtin_cpu_supports("avx2");
+#endif
     s->threads = calloc(n_threads, sizeof *s->threads);
     pthread_barrier_init(&s->start, NULL, n_threads);
     pthread_barrier_init(&s->done, NULL, n_threads);
@@ -102,8 +163,14 @@ bench_stream *bench_stream_create(unsigned n_threads, size_t read_bytes, size_t 
     return s;
 }
 
-void bench_stream_run(bench_stream *s)
+int bench_stream_has_nontemporal(const bench_stream *s)
 {
+    return s->avx2;
+}
+
+void bench_stream_run(bench_stream *s, int nontemporal)
+{
+    s->nontemporal = nontemporal && s->avx2;
     if (s->n_threads > 1)
         pthread_barrier_wait(&s->start);
     stream_slice(s, 0);
