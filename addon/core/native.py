@@ -13,7 +13,7 @@ import sys
 import threading
 from array import array
 
-ABI_VERSION = 2  # SKL_ABI_VERSION this binding was written against
+ABI_VERSION = 3  # SKL_ABI_VERSION this binding was written against
 # LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
 METHODS = {"LBS": 0, "DQS": 1, "BLEND": 2, "COR": 3}
 ERR_NO_CENTERS = 14
@@ -53,7 +53,7 @@ class _BindOptions(ctypes.Structure):
         ("bone_rest", ctypes.POINTER(ctypes.c_float)),
         ("blend_weights", ctypes.POINTER(ctypes.c_float)),
         ("blend_factor", ctypes.c_float),
-        ("reserved1", ctypes.c_uint32),
+        ("dq_sign", ctypes.c_uint32),  # SKL_DQ_SIGN_BLENDER (0) or SKL_DQ_SIGN_STRONGEST (1); ABI 2: reserved1
     ]
 
 

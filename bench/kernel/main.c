@@ -33,7 +33,7 @@
 #define MAX_RUNS 101
 #define MAX_THREADS 8 /* thread counts, not threads */
 #define MAX_LEVELS 3  /* SIMD levels timed: default, forced AVX2 (only where the default is AVX-512), forced scalar */
-#define MAX_CASES (2 + 2 * MAX_LEVELS)
+#define MAX_CASES (3 + 2 * MAX_LEVELS)
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
@@ -50,7 +50,7 @@ typedef struct options {
 } options;
 
 /* else an skl_method; KIND_STREAM's result is the faster of the two stream variants */
-enum { KIND_STREAM = -1, KIND_STREAM_NT = -2 };
+enum { KIND_STREAM = -1, KIND_STREAM_NT = -2, KIND_DQS_STRONGEST = -3 };
 
 /* The SIMD levels timed, decided at run time from the default context: level 0 is the default (flags 0), the
  * others forced. The stream is timed once a group and belongs to no level. */
@@ -217,7 +217,7 @@ static void cpu_flags(char *out, size_t size)
     }
 }
 
-static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out)
+static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out, skl_bind **out_strongest)
 {
     const bench_mesh *m = &mi->mesh;
     double t[3];
@@ -237,6 +237,14 @@ static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out)
     mi->bind_ms[with_normals] = median(t, 3);
     mi->bind_bytes[with_normals] = skl_bind_memory_bytes(*out);
     mi->influences = skl_bind_influence_count(*out);
+    skl_bind_options so;
+    memset(&so, 0, sizeof so);
+    so.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    so.dq_sign = SKL_DQ_SIGN_STRONGEST;
+    int32_t rc = skl_bind_create(m->n_vertices, m->positions, with_normals ? m->normals : NULL, m->offsets, m->bones,
+                                 m->weights, m->n_bones, &so, out_strongest);
+    if (rc != SKL_OK)
+        die_skl("skl_bind_create", rc);
 }
 
 static double max_abs_diff(const float *a, const float *b, size_t n)
@@ -316,7 +324,7 @@ static void run_checks(int mi_index, const mesh_info *mi, const skl_bind *b, int
 /* One group: the stream (both variants) and LBS and DQS at each level on one thread count, in an order shuffled
  * every round. The stream moves the
  * bytes the default kernels read (skl_bind_memory_bytes), the reference of every level's "of stream". */
-static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int normals,
+static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, const skl_bind *strongest, int normals,
                       skl_context *ctx[MAX_LEVELS], unsigned threads, const float *poses, int runs)
 {
     const bench_mesh *m = &mi->mesh;
@@ -329,7 +337,9 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
         fprintf(stderr, "bench: cannot start the stream pool\n");
         exit(1);
     }
-    int kinds[MAX_CASES] = {KIND_STREAM, KIND_STREAM_NT}, level[MAX_CASES] = {0}, n_cases = 2;
+    /* DQS on the default kernels once more with the strongest-influence sign rule (ABI 2's), beside the default rule
+     * (Blender's) */
+    int kinds[MAX_CASES] = {KIND_STREAM, KIND_STREAM_NT, KIND_DQS_STRONGEST}, level[MAX_CASES] = {0}, n_cases = 3;
     for (int lv = 0; lv < g_n_levels; lv++)
         for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++)
             kinds[n_cases] = method, level[n_cases++] = lv;
@@ -346,6 +356,8 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
             double t0 = bench_now();
             if (kinds[c] == KIND_STREAM || kinds[c] == KIND_STREAM_NT)
                 bench_stream_run(s, kinds[c] == KIND_STREAM_NT);
+            else if (kinds[c] == KIND_DQS_STRONGEST)
+                deform_or_die(ctx[0], strongest, SKL_METHOD_DQS, mtx, m->n_bones, pos, nrm, n);
             else
                 deform_or_die(ctx[level[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
             double dt = 1e3 * (bench_now() - t0);
@@ -364,6 +376,7 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, int 
         res->mesh = mi_index, res->normals = normals, res->level = level[c], res->kind = kinds[c];
         res->threads = threads;
         res->simd = skl_context_simd(ctx[level[c]]);
+        res->stream_plain_ms = res->stream_nt_ms = 0.0;
         res->min_ms = mn;
         res->median_ms = md;
         res->bytes_read = bytes_read, res->bytes_written = bytes_written;
@@ -403,7 +416,7 @@ static const char *simd_name(unsigned simd)
 }
 static const char *kind_name(int kind)
 {
-    return kind == KIND_STREAM ? "stream" : kind == SKL_METHOD_LBS ? "LBS" : "DQS";
+    return kind == KIND_STREAM ? "stream" : kind == SKL_METHOD_LBS ? "LBS" : kind == KIND_DQS_STRONGEST ? "DQS strongest" : "DQS";
 }
 
 typedef struct target_row {
@@ -594,6 +607,16 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                             s->median_ms / l->median_ms, d->median_ms, mv / d->median_ms, s->median_ms / d->median_ms,
                             d->median_ms / l->median_ms, s->median_ms, s->stream_plain_ms, s->stream_nt_ms);
                 }
+        fprintf(f, "\nDQS sign rule, default kernels: Blender's (the default, `SKL_DQ_SIGN_BLENDER`) against the "
+                   "strongest influence's (`SKL_DQ_SIGN_STRONGEST`, ABI 2's only rule).\n\n| outputs | threads | "
+                   "DQS Blender's rule ms | DQS strongest rule ms | Blender's / strongest |\n|---|---|---|---|---|\n");
+        for (int nr = 0; nr < 2; nr++)
+            for (int ti = 0; ti < o->n_threads; ti++) {
+                unsigned th = o->threads[ti];
+                const result *d = find(mi, nr, th, 0, SKL_METHOD_DQS), *ds = find(mi, nr, th, 0, KIND_DQS_STRONGEST);
+                fprintf(f, "| %s | %u | %.2f | %.2f | %.2f |\n", outputs_name(nr), th, d->median_ms, ds->median_ms,
+                        d->median_ms / ds->median_ms);
+            }
     }
     fprintf(f, "\n## Best round of %d (the least disturbed by other load; the targets use the medians above)\n\n"
                "| mesh | outputs | threads | kernels | LBS ms | LBS of stream | DQS ms | DQS of stream | DQS/LBS | "
@@ -693,16 +716,16 @@ int main(int argc, char **argv)
     for (int mi = 0; mi < n_meshes; mi++) {
         mesh_info *m = &meshes[mi];
         m->sets = bench_mesh_set_stats(&m->mesh);
-        skl_bind *binds[2];
-        bind_mesh(m, 0, &binds[0]);
-        bind_mesh(m, 1, &binds[1]);
+        skl_bind *binds[2], *strongest[2];
+        bind_mesh(m, 0, &binds[0], &strongest[0]);
+        bind_mesh(m, 1, &binds[1], &strongest[1]);
         printf("  %s: %zu vertices, %zu bones, bind %.1f ms (%.1f ms with normals)\n", m->mesh.name,
                m->mesh.n_vertices, m->mesh.n_bones, m->bind_ms[0], m->bind_ms[1]);
         float *poses = bench_poses(m->mesh.n_bones, N_POSES, m->mesh.extent, SEED + (uint64_t)mi);
         for (int nr = 0; nr < 2; nr++) {
             run_checks(mi, m, binds[nr], nr, ctx, o.n_threads, poses);
             for (int ti = 0; ti < o.n_threads; ti++) {
-                run_group(mi, m, binds[nr], nr, ctx[ti], o.threads[ti], poses, o.runs);
+                run_group(mi, m, binds[nr], strongest[nr], nr, ctx[ti], o.threads[ti], poses, o.runs);
                 const result *l = find(mi, nr, o.threads[ti], 0, SKL_METHOD_LBS),
                              *d = find(mi, nr, o.threads[ti], 0, SKL_METHOD_DQS),
                              *s = find(mi, nr, o.threads[ti], 0, KIND_STREAM);
@@ -715,6 +738,8 @@ int main(int argc, char **argv)
         free(poses);
         skl_bind_destroy(binds[0]);
         skl_bind_destroy(binds[1]);
+        skl_bind_destroy(strongest[0]);
+        skl_bind_destroy(strongest[1]);
     }
     if (getloadavg(g_load + 1, 1) != 1)
         g_load[1] = -1.0;

@@ -12,6 +12,8 @@
  * - On any error nothing is written to the caller's output buffers.
  * - The caller owns every buffer it passes; the library copies what it keeps (a bind never points into caller memory).
  * - Positions and normals are float32 xyz triples, tightly packed (3 floats a vertex).
+ * - Alignment: every array is aligned to its element type (float and uint32_t arrays to 4 bytes, an options struct
+ *   to alignof(skl_bind_options)); a misaligned pointer is SKL_ERR_ALIGNMENT, checked before anything is read.
  * - A bone matrix is 3x4 row-major float32 (12 floats): p' = M[0..2][0..2] * p + M[0..2][3]; it maps the rest mesh to
  *   the posed mesh, both in the mesh's own space (the caller folds the object and armature transforms in).
  * - Finite values only: NaN or infinity anywhere is SKL_ERR_NOT_FINITE; a magnitude above SKL_MAX_ABS_VALUE is
@@ -19,7 +21,9 @@
  * - Thread safety: a bind is immutable once created (skl_bind_compute_cor aside, which adds its centres) and may be
  *   used by several contexts at once. A context runs one
  *   call at a time; a second concurrent call on the same context returns SKL_ERR_BUSY instead of racing.
- * - Results are bitwise identical whatever the context's thread count, and whatever the order of a vertex's influences.
+ * - Results are bitwise identical whatever the context's thread count. They do not depend on the order of a vertex's
+ *   influences either, except through the DQS sign rule (skl_bind_options.dq_sign): Blender's rule, the default,
+ *   takes each vertex's influences in the caller's order, as Blender's Armature modifier takes v.groups.
  */
 #ifndef SKINLAB_H
 #define SKINLAB_H
@@ -38,7 +42,7 @@ extern "C" {
 #endif
 
 /* Bumped whenever a signature, a struct or a constant below changes meaning. */
-#define SKL_ABI_VERSION 2u
+#define SKL_ABI_VERSION 3u
 
 /* Largest magnitude accepted for any position, normal, weight or matrix entry. */
 #define SKL_MAX_ABS_VALUE 1.0e15f
@@ -66,7 +70,8 @@ typedef enum skl_result {
     SKL_ERR_BUSY = 13,               /* the context is already running a call on another thread */
     SKL_ERR_NO_CENTERS = 14,         /* SKL_METHOD_COR on a bind whose centres were never computed */
     SKL_ERR_TRIANGLES = 15,          /* a triangle names a vertex >= n_vertices, or one vertex twice */
-    SKL_RESULT_COUNT_ = 16
+    SKL_ERR_ALIGNMENT = 16,          /* an array is not aligned to its element type (ABI 3) */
+    SKL_RESULT_COUNT_ = 17
 } skl_result;
 
 typedef enum skl_method {
@@ -80,7 +85,7 @@ typedef enum skl_method {
     SKL_METHOD_BLEND = 2,
     /* Optimized Centers of Rotation (Le and Hodgins, SIGGRAPH 2016): p' = R(q) (p - c) + sum_j w_j M_j c, with c the
      * vertex's centre from skl_bind_compute_cor and q the normalised blend of the bones' rotation quaternions (each
-     * signed against the strongest, as DQS; the rotation of a scaled bone as DQS splits it); normals R(q) n.
+     * signed by the bind's DQS sign rule, as DQS; the rotation of a scaled bone as DQS splits it); normals R(q) n.
      * SKL_ERR_NO_CENTERS until skl_bind_compute_cor has run on the bind. */
     SKL_METHOD_COR = 3
 } skl_method;
@@ -125,10 +130,30 @@ typedef struct skl_bind_options {
     const float *blend_weights;
     /* SKL_METHOD_BLEND's factor for every vertex when blend_weights is NULL; finite, in [0, 1]; 0 = LBS. */
     float blend_factor;
-    uint32_t reserved1; /* must be 0 */
+    /* The DQS sign rule (DQS, and the dual-quaternion parts of BLEND and COR): SKL_DQ_SIGN_BLENDER (0, also the
+     * rule for NULL options and layout 0) or SKL_DQ_SIGN_STRONGEST; anything else is SKL_ERR_OPTIONS. ABI 2 named
+     * this field reserved1 and required 0. */
+    uint32_t dq_sign;
 } skl_bind_options;
 
-/* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. */
+/* skl_bind_options.dq_sign. Blending q and -q (the same rotation) must not cancel, so each bone's dual quaternion is
+ * negated where it points away from the others; the rules differ in what it is compared with.
+ * - SKL_DQ_SIGN_BLENDER: Blender's Armature modifier (Preserve Volume, add_weighted_dq_dq): a vertex's influences in
+ *   the order the caller passed them (the add-on passes v.groups' order), each compared with the running sum of
+ *   those before it, and negated where the dot product is < 0 (not at 0: the first influence is never negated).
+ *   Duplicate bones of a vertex count at their first entry, and max_influences keeps the caller's order of those it
+ *   keeps. Equal to Blender's result wherever Blender's own float sums make the same choices.
+ * - SKL_DQ_SIGN_STRONGEST: each compared with the vertex's strongest influence (ties: the lower bone index); does
+ *   not depend on the influences' order.
+ * The two agree on every vertex whose bones' rotations lie within one half of quaternion space (no two of them
+ * more than 180 degrees apart, after each bone's free choice of q or -q), which is most vertices of most poses;
+ * there the results are bitwise the same. Where they part, SKL_DQ_SIGN_BLENDER costs more (measured in bench/). */
+#define SKL_DQ_SIGN_BLENDER 0u
+#define SKL_DQ_SIGN_STRONGEST 1u
+
+/* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. ABI 3 added
+ * SKL_ERR_ALIGNMENT and skl_bind_options.dq_sign (Blender's sign rule by default: DQS results move where a vertex's
+ * bones are more than 180 degrees apart). */
 SKL_API uint32_t skl_abi_version(void);
 
 /* Returns a static, NUL-terminated English message for a result code (never NULL; unknown codes get one too). */

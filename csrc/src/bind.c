@@ -1,4 +1,7 @@
-/* bind.c - validate a skin once and lay it out for the kernels. */
+/* bind.c - validate a skin once and lay it out for the kernels, in four stages: validate (every check, before
+ * anything is allocated), normalise (per vertex: merge, drop, truncate, normalise), layout (chunks of slots and the
+ * rest vectors) and extras (what the methods and the SIMD kernels add: rest matrices, sign pairs, blocks, BLEND's
+ * factors). Any error after validation goes through one cleanup path. */
 #include "internal.h"
 
 #include <math.h>
@@ -8,6 +11,7 @@
 typedef struct influence {
     uint32_t bone;
     float weight;
+    uint32_t first; /* position of the bone's first entry among the vertex's own (the caller's order) */
 } influence;
 
 /* Bone ascending, then weight ascending: the order duplicates are summed in, so the sum does not depend on the
@@ -160,12 +164,14 @@ static void bind_free(skl_bind *b)
     skl_aligned_free(b->bones);
     free(b->pairs);
     free(b->pair_bones);
+    free(b->order);
     free(b->chunk_k);
     free(b->chunk_base);
     free(b->rest);
     free(b->rest_inv);
     skl_bind_free_methods(b);
     skl_blocks_free(b);
+    skl_sign_free(b);
     free(b);
 }
 
@@ -174,110 +180,125 @@ SKL_API void skl_bind_destroy(skl_bind *bind)
     bind_free(bind);
 }
 
-SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, const float *rest_normals,
-                                const uint32_t *offsets, const uint32_t *bone_indices, const float *weights,
-                                size_t n_bones, const skl_bind_options *options, skl_bind **out_bind)
-{
-    if (!out_bind) return SKL_ERR_NULL_ARGUMENT;
-    *out_bind = NULL;
-    if (!rest_positions || !offsets) return SKL_ERR_NULL_ARGUMENT;
-    if (n_vertices == 0 || n_vertices > (size_t)INT32_MAX) return SKL_ERR_INVALID_SIZE;
-    if (n_bones == 0 || n_bones > SKL_MAX_BONES) return SKL_ERR_INVALID_SIZE;
+/* The arguments of skl_bind_create and what validation derives from them. */
+typedef struct bind_input {
+    size_t n_vertices, n_bones;
+    const float *rest_positions, *rest_normals, *weights, *bone_rest;
+    const uint32_t *offsets, *bone_indices;
+    const skl_bind_options *options;
+    uint32_t max_keep;
+    int truncate;
+    uint32_t dq_sign;
+    size_t total;   /* offsets[n_vertices] */
+    size_t max_raw; /* most entries a vertex */
+} bind_input;
 
-    uint32_t max_keep = SKL_MAX_INFLUENCES;
-    int truncate = 0;
-    const float *bone_rest = NULL;
-    if (options) {
-        if ((options->layout != 0 && options->layout != SKL_BIND_OPTIONS_LAYOUT_2) ||
-            options->max_influences > SKL_MAX_INFLUENCES)
+static int misaligned(const void *p, size_t align) { return ((uintptr_t)p & (align - 1)) != 0; }
+
+/* Stage 1: every check of the arguments, in the order the header documents; nothing is allocated. */
+static int32_t validate(bind_input *in)
+{
+    const skl_bind_options *o = in->options;
+    if (!in->rest_positions || !in->offsets) return SKL_ERR_NULL_ARGUMENT;
+    if (misaligned(in->rest_positions, sizeof(float)) || misaligned(in->rest_normals, sizeof(float)) ||
+        misaligned(in->offsets, sizeof(uint32_t)) || misaligned(in->bone_indices, sizeof(uint32_t)) ||
+        misaligned(in->weights, sizeof(float)) || misaligned(o, _Alignof(skl_bind_options)))
+        return SKL_ERR_ALIGNMENT;
+    if (in->n_vertices == 0 || in->n_vertices > (size_t)INT32_MAX) return SKL_ERR_INVALID_SIZE;
+    if (in->n_bones == 0 || in->n_bones > SKL_MAX_BONES) return SKL_ERR_INVALID_SIZE;
+
+    in->max_keep = SKL_MAX_INFLUENCES;
+    in->truncate = 0;
+    in->dq_sign = SKL_DQ_SIGN_BLENDER;
+    if (o) {
+        if ((o->layout != 0 && o->layout != SKL_BIND_OPTIONS_LAYOUT_2) || o->max_influences > SKL_MAX_INFLUENCES)
             return SKL_ERR_OPTIONS;
-        if (options->max_influences) {
-            max_keep = options->max_influences;
-            truncate = 1;
+        if (o->max_influences) {
+            in->max_keep = o->max_influences;
+            in->truncate = 1;
         }
-        bone_rest = options->bone_rest;
+        in->bone_rest = o->bone_rest;
+        if (misaligned(o->bone_rest, sizeof(float))) return SKL_ERR_ALIGNMENT;
+        if (o->layout == SKL_BIND_OPTIONS_LAYOUT_2) {
+            if (misaligned(o->blend_weights, sizeof(float))) return SKL_ERR_ALIGNMENT;
+            if (o->dq_sign != SKL_DQ_SIGN_BLENDER && o->dq_sign != SKL_DQ_SIGN_STRONGEST) return SKL_ERR_OPTIONS;
+            in->dq_sign = o->dq_sign;
+        }
     }
 
     /* Offsets: start at 0, never decrease (an offset above the last one is an overrun, caught as a decrease). */
+    const uint32_t *offsets = in->offsets;
     if (offsets[0] != 0) return SKL_ERR_OFFSETS;
-    size_t max_raw = 0;
-    for (size_t v = 0; v < n_vertices; v++) {
+    in->max_raw = 0;
+    for (size_t v = 0; v < in->n_vertices; v++) {
         if (offsets[v + 1] < offsets[v]) return SKL_ERR_OFFSETS;
         size_t raw = (size_t)offsets[v + 1] - offsets[v];
-        if (raw > max_raw) max_raw = raw;
+        if (raw > in->max_raw) in->max_raw = raw;
     }
-    size_t total = offsets[n_vertices];
-    if (total > 0 && (!bone_indices || !weights)) return SKL_ERR_NULL_ARGUMENT;
+    in->total = offsets[in->n_vertices];
+    if (in->total > 0 && (!in->bone_indices || !in->weights)) return SKL_ERR_NULL_ARGUMENT;
 
-    for (size_t j = 0; j < total; j++) {
-        if (bone_indices[j] >= n_bones) return SKL_ERR_BONE_INDEX;
-        float w = weights[j];
+    for (size_t j = 0; j < in->total; j++) {
+        if (in->bone_indices[j] >= in->n_bones) return SKL_ERR_BONE_INDEX;
+        float w = in->weights[j];
         if (!isfinite(w)) return SKL_ERR_NOT_FINITE;
         if (w < 0.0f || w > SKL_MAX_ABS_VALUE) return SKL_ERR_OUT_OF_RANGE;
     }
-    int32_t rc = check_values(rest_positions, 3 * n_vertices);
-    if (rc != SKL_OK) return rc;
-    if (rest_normals) {
-        rc = check_values(rest_normals, 3 * n_vertices);
-        if (rc != SKL_OK) return rc;
+    int32_t rc = check_values(in->rest_positions, 3 * in->n_vertices);
+    if (rc == SKL_OK && in->rest_normals) rc = check_values(in->rest_normals, 3 * in->n_vertices);
+    if (rc == SKL_OK && in->bone_rest) rc = check_values(in->bone_rest, 12 * in->n_bones);
+    for (size_t i = 0; rc == SKL_OK && in->bone_rest && i < in->n_bones; i++) {
+        double m[12], inv[12];
+        for (int k = 0; k < 12; k++) m[k] = in->bone_rest[12 * i + (size_t)k];
+        if (!invert_affine(inv, m)) rc = SKL_ERR_OPTIONS; /* a singular rest matrix cannot split scale from rotation */
     }
-    if (bone_rest) {
-        rc = check_values(bone_rest, 12 * n_bones);
-        if (rc != SKL_OK) return rc;
-    }
-    rc = skl_blend_check(options, n_vertices);
-    if (rc != SKL_OK) return rc;
+    if (rc == SKL_OK) rc = skl_blend_check(o, in->n_vertices);
+    return rc;
+}
 
-    skl_bind *b = calloc(1, sizeof *b);
-    if (!b) return SKL_ERR_OUT_OF_MEMORY;
-    b->n_vertices = n_vertices;
-    b->n_bones = n_bones;
-    b->n_chunks = (n_vertices + SKL_CHUNK - 1) / SKL_CHUNK;
+/* Stage 2's output: each vertex's kept influences, normalised, strongest first (count[v] of them, consecutive in
+ * kept; a vertex at rest has the identity bone n_bones), and the kept influences' count. */
+typedef struct normalised {
+    influence *kept;
+    uint8_t *count;
+    size_t n_influences;
+} normalised;
 
-    if (bone_rest) {
-        b->rest = malloc(12 * n_bones * sizeof(double));
-        b->rest_inv = malloc(12 * n_bones * sizeof(double));
-        if (!b->rest || !b->rest_inv) {
-            bind_free(b);
-            return SKL_ERR_OUT_OF_MEMORY;
-        }
-        for (size_t k = 0; k < 12 * n_bones; k++) b->rest[k] = bone_rest[k];
-        for (size_t i = 0; i < n_bones; i++) {
-            if (!invert_affine(b->rest_inv + 12 * i, b->rest + 12 * i)) {
-                bind_free(b);
-                return SKL_ERR_OPTIONS; /* a singular rest matrix cannot split scale from rotation */
-            }
-        }
-    }
-
-    /* Per vertex: merge, drop zeros, sort, truncate, normalise into a compact temporary list. */
-    influence *tmp = malloc((max_raw ? max_raw : 1) * sizeof *tmp);
-    uint8_t *count = malloc(n_vertices);
-    influence *kept = malloc((total + n_vertices) * sizeof *kept);
-    if (!tmp || !count || !kept) {
+/* Stage 2: per vertex merge duplicate bones, drop zero weights, sort strongest first, truncate, normalise. */
+static int32_t normalise(const bind_input *in, normalised *nz)
+{
+    const size_t n_vertices = in->n_vertices;
+    influence *tmp = malloc((in->max_raw ? in->max_raw : 1) * sizeof *tmp);
+    nz->count = malloc(n_vertices);
+    nz->kept = malloc((in->total + n_vertices) * sizeof *nz->kept);
+    if (!tmp || !nz->count || !nz->kept) {
         free(tmp);
-        free(count);
-        free(kept);
-        bind_free(b);
         return SKL_ERR_OUT_OF_MEMORY;
     }
-    size_t n_kept = 0, n_influences = 0;
-    rc = SKL_OK;
+    size_t n_kept = 0;
+    nz->n_influences = 0;
+    int32_t rc = SKL_OK;
     for (size_t v = 0; v < n_vertices && rc == SKL_OK; v++) {
-        size_t raw = (size_t)offsets[v + 1] - offsets[v];
+        const size_t raw = (size_t)in->offsets[v + 1] - in->offsets[v];
         for (size_t j = 0; j < raw; j++) {
-            tmp[j].bone = bone_indices[offsets[v] + j];
-            tmp[j].weight = weights[offsets[v] + j];
+            tmp[j].bone = in->bone_indices[in->offsets[v] + j];
+            tmp[j].weight = in->weights[in->offsets[v] + j];
+            tmp[j].first = (uint32_t)j;
         }
         sort_influences(tmp, raw, by_bone, by_bone_q);
         size_t m = 0;
         for (size_t j = 0; j < raw;) {
             double sum = 0.0;
+            uint32_t first = tmp[j].first;
             size_t e = j;
-            while (e < raw && tmp[e].bone == tmp[j].bone) sum += tmp[e++].weight;
+            for (; e < raw && tmp[e].bone == tmp[j].bone; e++) {
+                sum += tmp[e].weight;
+                if (tmp[e].first < first) first = tmp[e].first;
+            }
             if (sum > 0.0) {
                 tmp[m].bone = tmp[j].bone;
                 tmp[m].weight = (float)sum;
+                tmp[m].first = first;
                 if (tmp[m].weight > 0.0f) m++;
             }
             j = e;
@@ -285,116 +306,104 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
         sort_influences(tmp, m, by_weight, by_weight_q);
         double all = 0.0;
         for (size_t j = 0; j < m; j++) all += tmp[j].weight;
-        if (m > max_keep) {
-            if (!truncate) {
+        if (m > in->max_keep) {
+            if (!in->truncate) {
                 rc = SKL_ERR_TOO_MANY_INFLUENCES;
                 break;
             }
-            m = max_keep;
+            m = in->max_keep;
         }
-        influence *dst = kept + n_kept;
-        if (!(all > (double)SKL_MIN_WEIGHT_SUM) || m == 0) {
-            /* At rest: the identity bone appended after the real ones, weight 1. */
-            dst[0].bone = (uint32_t)n_bones;
-            dst[0].weight = 1.0f;
-            count[v] = 1;
-            n_kept += 1;
-            continue;
-        }
-        double keep_sum = 0.0;
-        for (size_t j = 0; j < m; j++) keep_sum += tmp[j].weight;
+        influence *dst = nz->kept + n_kept;
         size_t out = 0;
-        for (size_t j = 0; j < m; j++) {
-            float w = (float)(tmp[j].weight / keep_sum);
-            if (w > 0.0f) {
-                dst[out].bone = tmp[j].bone;
-                dst[out].weight = w;
-                out++;
+        if (all > (double)SKL_MIN_WEIGHT_SUM && m > 0) {
+            double keep_sum = 0.0;
+            for (size_t j = 0; j < m; j++) keep_sum += tmp[j].weight;
+            for (size_t j = 0; j < m; j++) {
+                float w = (float)(tmp[j].weight / keep_sum);
+                if (w > 0.0f) { /* the largest weight is >= 1/m, so at least one stays */
+                    dst[out] = tmp[j];
+                    dst[out].weight = w;
+                    out++;
+                }
             }
         }
-        if (out == 0) { /* cannot happen (the largest weight is >= 1/m), kept for safety */
-            dst[0].bone = (uint32_t)n_bones;
+        nz->n_influences += out;
+        if (out == 0) { /* at rest: the identity bone appended after the real ones, weight 1 */
+            dst[0].bone = (uint32_t)in->n_bones;
             dst[0].weight = 1.0f;
+            dst[0].first = 0;
             out = 1;
-        } else {
-            n_influences += out;
         }
-        count[v] = (uint8_t)out;
+        nz->count[v] = (uint8_t)out;
         n_kept += out;
     }
     free(tmp);
-    if (rc != SKL_OK) {
-        free(count);
-        free(kept);
-        bind_free(b);
-        return rc;
-    }
+    return rc;
+}
 
-    /* Chunks: each padded to its largest count with weight 0 on bone 0. */
+/* Stage 3: chunks of SKL_CHUNK vertices, each padded to its largest count with weight 0 on bone 0; the slots, the
+ * caller's order of each vertex's slots (Blender's sign rule) and the rest vectors. */
+static int32_t layout(skl_bind *b, const bind_input *in, const normalised *nz)
+{
+    const size_t n_vertices = in->n_vertices;
     b->chunk_k = malloc(b->n_chunks);
     b->chunk_base = malloc(b->n_chunks * sizeof(size_t));
-    if (!b->chunk_k || !b->chunk_base) {
-        free(count);
-        free(kept);
-        bind_free(b);
-        return SKL_ERR_OUT_OF_MEMORY;
-    }
+    if (!b->chunk_k || !b->chunk_base) return SKL_ERR_OUT_OF_MEMORY;
     size_t slots = 0;
     for (size_t c = 0; c < b->n_chunks; c++) {
         size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         uint8_t k = 1;
         for (size_t i = 0; i < nv; i++)
-            if (count[v0 + i] > k) k = count[v0 + i];
+            if (nz->count[v0 + i] > k) k = nz->count[v0 + i];
         b->chunk_k[c] = k;
         b->chunk_base[c] = slots;
         slots += skl_round8(nv) * k;
     }
     b->n_slots = slots;
-    b->n_influences = n_influences;
+    b->n_influences = nz->n_influences;
     b->weights = alloc_aligned(slots * sizeof(float));
     b->bones = alloc_aligned(slots * sizeof(uint16_t));
+    if (in->dq_sign == SKL_DQ_SIGN_BLENDER) b->order = malloc(slots ? slots : 1);
     const size_t n_vec = 3 * skl_round8(n_vertices) + 4; /* whole groups of 8, plus a 16-byte load's overhang */
     b->rest_pos = alloc_aligned(n_vec * sizeof(float));
-    if (rest_normals) b->rest_nrm = alloc_aligned(n_vec * sizeof(float));
-    if (!b->weights || !b->bones || !b->rest_pos || (rest_normals && !b->rest_nrm)) {
-        free(count);
-        free(kept);
-        bind_free(b);
+    if (in->rest_normals) b->rest_nrm = alloc_aligned(n_vec * sizeof(float));
+    if (!b->weights || !b->bones || !b->rest_pos || (in->rest_normals && !b->rest_nrm) ||
+        (in->dq_sign == SKL_DQ_SIGN_BLENDER && !b->order))
         return SKL_ERR_OUT_OF_MEMORY;
-    }
     size_t src = 0;
     for (size_t c = 0; c < b->n_chunks; c++) {
         size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c), k = b->chunk_k[c];
         float *w = b->weights + b->chunk_base[c];
         uint16_t *bo = b->bones + b->chunk_base[c];
+        uint8_t *ord = b->order ? b->order + b->chunk_base[c] : NULL;
         for (size_t i = 0; i < skl_round8(nv); i++) {
             /* lanes past the mesh's end (last group only) get the identity bone, so the 8-wide kernels see a
              * valid vertex there; their results are never stored */
-            size_t n = i < nv ? count[v0 + i] : 0;
+            const size_t n = i < nv ? nz->count[v0 + i] : 0;
+            const influence *kv = nz->kept + src;
             for (size_t j = 0; j < k; j++) {
                 size_t s_ = skl_slot(i, j, k);
-                w[s_] = j < n ? kept[src + j].weight : (i >= nv && j == 0) ? 1.0f : 0.0f;
-                bo[s_] = j < n ? (uint16_t)kept[src + j].bone : (i >= nv && j == 0) ? (uint16_t)n_bones : 0;
+                w[s_] = j < n ? kv[j].weight : (i >= nv && j == 0) ? 1.0f : 0.0f;
+                bo[s_] = j < n ? (uint16_t)kv[j].bone : (i >= nv && j == 0) ? (uint16_t)in->n_bones : 0;
+            }
+            if (ord) {
+                /* rank r -> canonical slot: the n kept influences by first entry (distinct), then the padding */
+                for (size_t r = 0; r < k; r++) ord[skl_slot(i, r, k)] = (uint8_t)r;
+                for (size_t j = 0; j < n; j++) {
+                    size_t r = 0;
+                    for (size_t x = 0; x < n; x++) r += kv[x].first < kv[j].first;
+                    ord[skl_slot(i, r, k)] = (uint8_t)j;
+                }
             }
             src += n;
         }
     }
-    free(count);
-    free(kept);
-    rc = build_pairs(b);
-    size_t slot_bytes_saved = 0, block_bytes = 0;
-    if (rc == SKL_OK) rc = skl_blocks_build(b, &slot_bytes_saved, &block_bytes);
-    if (rc == SKL_OK) rc = skl_blend_store(b, options);
-    if (rc != SKL_OK) {
-        bind_free(b);
-        return rc;
-    }
-
-    memcpy(b->rest_pos, rest_positions, 3 * n_vertices * sizeof(float));
+    memcpy(b->rest_pos, in->rest_positions, 3 * n_vertices * sizeof(float));
     memset(b->rest_pos + 3 * n_vertices, 0, (n_vec - 3 * n_vertices) * sizeof(float));
-    if (rest_normals) {
+    if (in->rest_normals) {
         for (size_t v = 0; v < n_vertices; v++) {
-            double x = rest_normals[3 * v], y = rest_normals[3 * v + 1], z = rest_normals[3 * v + 2];
+            const float *rn = in->rest_normals + 3 * v;
+            double x = rn[0], y = rn[1], z = rn[2];
             double l = sqrt(x * x + y * y + z * z);
             double r = l > 0.0 ? 1.0 / l : 0.0;
             b->rest_nrm[3 * v] = (float)(x * r);
@@ -403,14 +412,66 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
         }
         memset(b->rest_nrm + 3 * n_vertices, 0, (n_vec - 3 * n_vertices) * sizeof(float));
     }
+    return SKL_OK;
+}
 
-    size_t vec_bytes = n_vec * sizeof(float);
+/* Stage 4: the rest matrices (scaled DQS), the sign pairs, the shared-bone blocks, BLEND's factors and the sign
+ * rule's co-occurring pairs; then the bytes one deform reads. */
+static int32_t extras(skl_bind *b, const bind_input *in)
+{
+    const size_t n_bones = in->n_bones;
+    if (in->bone_rest) {
+        b->rest = malloc(12 * n_bones * sizeof(double));
+        b->rest_inv = malloc(12 * n_bones * sizeof(double));
+        if (!b->rest || !b->rest_inv) return SKL_ERR_OUT_OF_MEMORY;
+        for (size_t k = 0; k < 12 * n_bones; k++) b->rest[k] = in->bone_rest[k];
+        for (size_t i = 0; i < n_bones; i++) invert_affine(b->rest_inv + 12 * i, b->rest + 12 * i); /* validated */
+    }
+    int32_t rc = build_pairs(b);
+    size_t slot_bytes_saved = 0, block_bytes = 0;
+    if (rc == SKL_OK) rc = skl_blocks_build(b, &slot_bytes_saved, &block_bytes);
+    if (rc == SKL_OK) rc = skl_blend_store(b, in->options);
+    if (rc == SKL_OK && b->dq_sign == SKL_DQ_SIGN_BLENDER) rc = skl_sign_build(b);
+    if (rc != SKL_OK) return rc;
     /* What one deform reads: rest vectors, weights, one index array (LBS reads the bones, DQS the pairs, both
-     * 2 bytes a slot), the chunk table. The bind also keeps the other index array, the pair list and the rest
-     * matrices (per bone, read once a call), which are left out so a streaming estimate is not flattered. Chunks
-     * with shared-bone blocks are counted by the blocks the AVX-512 kernels read instead of their slots. */
-    b->memory_bytes = vec_bytes * (rest_normals ? 2u : 1u) + slots * (sizeof(float) + sizeof(uint16_t)) -
+     * 2 bytes a slot), the chunk table. The bind also keeps the other index array, the pair list, the caller's
+     * order (read only where the sign rules part) and the rest matrices (per bone, read once a call), which are
+     * left out so a streaming estimate is not flattered. Chunks with shared-bone blocks are counted by the blocks
+     * the AVX-512 kernels read instead of their slots. */
+    const size_t vec_bytes = (3 * skl_round8(b->n_vertices) + 4) * sizeof(float);
+    b->memory_bytes = vec_bytes * (in->rest_normals ? 2u : 1u) + b->n_slots * (sizeof(float) + sizeof(uint16_t)) -
                       slot_bytes_saved + block_bytes + b->n_chunks * (1u + sizeof(size_t));
+    return SKL_OK;
+}
+
+SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, const float *rest_normals,
+                                const uint32_t *offsets, const uint32_t *bone_indices, const float *weights,
+                                size_t n_bones, const skl_bind_options *options, skl_bind **out_bind)
+{
+    if (!out_bind) return SKL_ERR_NULL_ARGUMENT;
+    if (misaligned(out_bind, _Alignof(skl_bind *))) return SKL_ERR_ALIGNMENT;
+    *out_bind = NULL;
+    bind_input in = {n_vertices, n_bones, rest_positions, rest_normals, weights, NULL, offsets, bone_indices,
+                     options, 0, 0, 0, 0, 0};
+    int32_t rc = validate(&in);
+    if (rc != SKL_OK) return rc;
+
+    skl_bind *b = calloc(1, sizeof *b);
+    if (!b) return SKL_ERR_OUT_OF_MEMORY;
+    b->n_vertices = n_vertices;
+    b->n_bones = n_bones;
+    b->n_chunks = (n_vertices + SKL_CHUNK - 1) / SKL_CHUNK;
+    b->dq_sign = in.dq_sign;
+    normalised nz = {NULL, NULL, 0};
+    rc = normalise(&in, &nz);
+    if (rc == SKL_OK) rc = layout(b, &in, &nz);
+    free(nz.kept);
+    free(nz.count);
+    if (rc == SKL_OK) rc = extras(b, &in);
+    if (rc != SKL_OK) {
+        bind_free(b);
+        return rc;
+    }
     *out_bind = b;
     return SKL_OK;
 }

@@ -16,7 +16,7 @@ static int32_t check_factor(float f)
 int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices)
 {
     if (!o || o->layout == 0) return SKL_OK;
-    if (o->layout != SKL_BIND_OPTIONS_LAYOUT_2 || o->reserved1 != 0) return SKL_ERR_OPTIONS;
+    if (o->layout != SKL_BIND_OPTIONS_LAYOUT_2) return SKL_ERR_OPTIONS;
     int32_t rc = check_factor(o->blend_factor);
     if (rc != SKL_OK) return rc;
     if (o->blend_weights) {

@@ -19,6 +19,8 @@ static void free_tables(skl_context *ctx)
     skl_aligned_free(ctx->scales);
     skl_aligned_free(ctx->pair_dqs);
     skl_aligned_free(ctx->bone_scaled);
+    free(ctx->suspect);
+    free(ctx->sigma);
 }
 
 static uint32_t detect_simd(uint32_t flags)
@@ -49,7 +51,10 @@ SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_conte
     ctx->scales = alloc_table(n_tab * SKL_MAT_FLOATS);
     ctx->pair_dqs = alloc_table((size_t)SKL_MAX_PAIRS * SKL_PAIR_SCALED_FLOATS);
     ctx->bone_scaled = alloc_table(n_tab * SKL_PAIR_SCALED_FLOATS);
-    if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs || !ctx->bone_scaled) {
+    ctx->suspect = malloc(n_tab);
+    ctx->sigma = malloc(n_tab);
+    if (!ctx->mats || !ctx->dqs || !ctx->scales || !ctx->pair_dqs || !ctx->bone_scaled || !ctx->suspect ||
+        !ctx->sigma) {
         free_tables(ctx);
         free(ctx);
         return SKL_ERR_OUT_OF_MEMORY;
@@ -96,10 +101,76 @@ static int overlaps(const void *a, size_t na, const void *b, size_t nb)
     return x < y + nb && y < x + na;
 }
 
+/* The kernels by method, SIMD level (SKL_SIMD_*) and normals. A NULL entry has no kernel at that level: the
+ * scalar one runs (BLEND's NULL: the generic skl_blend_chunks, which mixes the level's LBS and DQS kernels). */
+enum { K_LBS, K_DQS, K_DQS_SCALED, K_COR, K_BLEND, K_COUNT };
+#define N_LEVELS 3u
+static const skl_kernel_fn kernels[K_COUNT][N_LEVELS][2] = {
+    [K_LBS] = {{skl_lbs_scalar, skl_lbs_n_scalar}, {skl_lbs_avx2, skl_lbs_n_avx2}, {skl_lbs_avx512, skl_lbs_n_avx512}},
+    [K_DQS] = {{skl_dqs_scalar, skl_dqs_n_scalar}, {skl_dqs_avx2, skl_dqs_n_avx2}, {skl_dqs_avx512, skl_dqs_n_avx512}},
+    [K_DQS_SCALED] = {{skl_dqs_scaled_scalar, skl_dqs_scaled_n_scalar},
+                      {skl_dqs_scaled_avx2, skl_dqs_scaled_n_avx2},
+                      {skl_dqs_scaled_avx512, skl_dqs_scaled_n_avx512}},
+    /* COR and BLEND's mixed kernel read the pair tables: only with bind->pairs */
+    [K_COR] = {{skl_cor_scalar, skl_cor_n_scalar}, {skl_cor_avx2, skl_cor_n_avx2}, {skl_cor_avx512, skl_cor_n_avx512}},
+    [K_BLEND] = {{NULL, NULL}, {skl_blend_avx2, skl_blend_n_avx2}, {skl_blend_avx512, skl_blend_n_avx512}},
+};
+
+static skl_kernel_fn pick(int kind, uint32_t level, int nrm)
+{
+    const skl_kernel_fn fn = kernels[kind][level][nrm];
+    return fn ? fn : kernels[kind][SKL_SIMD_SCALAR][nrm];
+}
+
+/* DQS's tables beyond skl_pose_dqs (the pair tables of the SIMD kernels, the per-bone scaled rows of AVX-512) and
+ * its kernel. */
+static skl_kernel_fn dqs_kernel(skl_context *ctx, const skl_bind *b, uint32_t level, int nrm, int scaled)
+{
+    if (level > SKL_SIMD_SCALAR && b->pairs) {
+        if (scaled) skl_pose_pairs_scaled(ctx->pair_dqs, ctx->dqs, ctx->scales, b);
+        else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, b);
+    }
+    if (scaled && level == SKL_SIMD_AVX512) skl_pose_bones_scaled(ctx->bone_scaled, ctx->dqs, ctx->scales, b->n_bones);
+    return pick(scaled ? K_DQS_SCALED : K_DQS, level, nrm);
+}
+
+/* Blender's sign rule on top of the chosen kernel fn: scalar kernels follow it themselves (ordered); the SIMD ones
+ * sign against the strongest, so a chunk where the two rules may part goes to the scalar kernel (dq_sign.c). */
+static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int method, int scaled, int nrm,
+                                   skl_sign_args *s, skl_kernel_fn fn, int fn_scalar)
+{
+    if (fn_scalar) {
+        s->fast.base.ordered = 1;
+        return fn;
+    }
+    const int t = skl_sign_test(ctx->suspect, ctx->sigma, ctx->dqs, b);
+    if (t == 0) return fn;
+    s->slow = s->fast;
+    s->slow.base.ordered = 1;
+    const skl_kernel_fn dqs = pick(scaled ? K_DQS_SCALED : K_DQS, SKL_SIMD_SCALAR, nrm);
+    if (method == SKL_METHOD_DQS) {
+        s->slow_fn = dqs;
+    } else if (method == SKL_METHOD_COR) {
+        s->slow_fn = pick(K_COR, SKL_SIMD_SCALAR, nrm);
+    } else {
+        s->slow.lbs = pick(K_LBS, SKL_SIMD_SCALAR, nrm);
+        s->slow.dqs = dqs;
+        s->slow_fn = skl_blend_chunks;
+    }
+    s->fast_fn = fn;
+    s->suspect = ctx->suspect;
+    s->all = t == 2;
+    s->blend = method == SKL_METHOD_BLEND;
+    return skl_sign_dispatch;
+}
+
+static int misaligned(const void *p) { return ((uintptr_t)p & (sizeof(float) - 1)) != 0; }
+
 static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m,
                              size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
 {
     if (!bind || !m || !out_pos) return SKL_ERR_NULL_ARGUMENT;
+    if (misaligned(m) || misaligned(out_pos) || misaligned(out_nrm)) return SKL_ERR_ALIGNMENT;
     if (method < SKL_METHOD_LBS || method > SKL_METHOD_COR) return SKL_ERR_METHOD;
     if (n_bones != bind->n_bones || n_vertices != bind->n_vertices) return SKL_ERR_INVALID_SIZE;
     if (out_nrm && !bind->rest_nrm) return SKL_ERR_NO_NORMALS;
@@ -111,79 +182,49 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     int32_t rc = skl_validate_matrices(m, n_bones);
     if (rc != SKL_OK) return rc;
 
-    const int nrm = out_nrm != NULL;
-#if SKL_X86_64
-    const int avx2 = ctx->simd >= SKL_SIMD_AVX2;
     /* AVX-512 where the bind built shared-bone blocks (it does on a CPU with AVX-512) */
-    const int avx512 = ctx->simd == SKL_SIMD_AVX512 && bind->chunk_block != NULL;
-    const skl_kernel_fn lbs_fast = avx512 ? (nrm ? skl_lbs_n_avx512 : skl_lbs_avx512)
-                                          : (nrm ? skl_lbs_n_avx2 : skl_lbs_avx2);
-#endif
-    /* Each method takes the portable kernel, and on x86-64 the AVX2 or AVX-512 one where the context's level
-     * allows (other CPUs compile only the portable kernels: platform.h). */
+    uint32_t level = ctx->simd;
+    if (level == SKL_SIMD_AVX512 && !bind->chunk_block) level = SKL_SIMD_AVX2;
+    const int nrm = out_nrm != NULL;
+    int scaled = 0;
+    if (method != SKL_METHOD_LBS) {
+        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
+        if (rc != SKL_OK) return rc;
+    }
+    if (method != SKL_METHOD_DQS) skl_pose_lbs(ctx->mats, m, n_bones);
+    skl_sign_args s = {{{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm, 0},
+                        NULL, NULL},
+                       NULL,
+                       {{NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0}, NULL, NULL},
+                       NULL,
+                       NULL,
+                       0,
+                       0};
     skl_kernel_fn fn;
-    if (method == SKL_METHOD_COR) {
-        /* the bones' matrices for LBS(c), their rotations (DQS's real parts) for R(q) */
-        int scaled = 0;
-        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
-        if (rc != SKL_OK) return rc;
-        skl_pose_lbs(ctx->mats, m, n_bones);
-        fn = nrm ? skl_cor_n_scalar : skl_cor_scalar;
-#if SKL_X86_64
-        if (avx2 && bind->pairs) {
-            skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
-            fn = avx512 ? (nrm ? skl_cor_n_avx512 : skl_cor_avx512) : (nrm ? skl_cor_n_avx2 : skl_cor_avx2);
-        }
-#endif
-    } else if (method == SKL_METHOD_LBS) {
-        skl_pose_lbs(ctx->mats, m, n_bones);
-        fn = nrm ? skl_lbs_n_scalar : skl_lbs_scalar;
-#if SKL_X86_64
-        if (avx2) fn = lbs_fast;
-#endif
+    int fn_scalar = level == SKL_SIMD_SCALAR;
+    if (method == SKL_METHOD_LBS) {
+        fn = pick(K_LBS, level, nrm);
+    } else if (method == SKL_METHOD_DQS) {
+        fn = dqs_kernel(ctx, bind, level, nrm, scaled);
+    } else if (method == SKL_METHOD_COR) {
+        /* LBS(c) from the matrices, R(q) from the rotations; the SIMD kernels read both from the COR pair table */
+        if (level > SKL_SIMD_SCALAR && bind->pairs) skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
+        else fn_scalar = 1;
+        fn = pick(K_COR, fn_scalar ? SKL_SIMD_SCALAR : level, nrm);
     } else {
-        int scaled = 0;
-        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
-        if (rc != SKL_OK) return rc;
-        if (scaled) fn = nrm ? skl_dqs_scaled_n_scalar : skl_dqs_scaled_scalar;
-        else fn = nrm ? skl_dqs_n_scalar : skl_dqs_scalar;
-#if SKL_X86_64
-        if (scaled && avx512) {
-            skl_pose_bones_scaled(ctx->bone_scaled, ctx->dqs, ctx->scales, n_bones);
-            fn = nrm ? skl_dqs_scaled_n_avx512 : skl_dqs_scaled_avx512;
-        } else if (scaled && avx2)
-            fn = nrm ? skl_dqs_scaled_n_avx2 : skl_dqs_scaled_avx2;
-        else if (avx512)
-            fn = nrm ? skl_dqs_n_avx512 : skl_dqs_avx512;
-        else if (avx2)
-            fn = nrm ? skl_dqs_n_avx2 : skl_dqs_avx2;
-        if (avx2 && bind->pairs) {
-            if (scaled) skl_pose_pairs_scaled(ctx->pair_dqs, ctx->dqs, ctx->scales, bind);
-            else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, bind);
-        }
-#endif
-    }
-    skl_blend_args args = {
-        {bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm}, NULL, NULL};
-    if (method == SKL_METHOD_BLEND) {
-        /* fn is DQS's kernel (tables filled above); LBS's tables are per bone, cheap */
-        skl_pose_lbs(ctx->mats, m, n_bones);
-        args.lbs = nrm ? skl_lbs_n_scalar : skl_lbs_scalar;
-        args.dqs = fn;
+        s.fast.lbs = pick(K_LBS, level, nrm);
+        s.fast.dqs = dqs_kernel(ctx, bind, level, nrm, scaled);
         fn = skl_blend_chunks;
-#if SKL_X86_64
-        const int unscaled_fast = args.dqs == skl_dqs_avx2 || args.dqs == skl_dqs_n_avx2 ||
-                                  args.dqs == skl_dqs_avx512 || args.dqs == skl_dqs_n_avx512;
-        if (avx2) args.lbs = lbs_fast;
-        if (bind->pairs && unscaled_fast) {
-            /* unscaled, with the pair table: one pass blends both (its table after DQS's); pure chunks run the
-             * fastest LBS and DQS kernels */
+        if (level > SKL_SIMD_SCALAR && bind->pairs && !scaled) {
+            /* one pass blends both (its table after DQS's); pure chunks run the level's LBS and DQS kernels */
             skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
-            fn = avx512 ? (nrm ? skl_blend_n_avx512 : skl_blend_avx512) : (nrm ? skl_blend_n_avx2 : skl_blend_avx2);
+            fn = pick(K_BLEND, level, nrm);
         }
 #endif
     }
-    skl_pool_run(&ctx->pool, fn, &args.base, bind->n_chunks);
+    if (method != SKL_METHOD_LBS && bind->dq_sign == SKL_DQ_SIGN_BLENDER)
+        fn = blender_signs(ctx, bind, method, scaled, nrm, &s, fn, fn_scalar);
+    skl_pool_run(&ctx->pool, fn, &s.fast.base, bind->n_chunks);
     return SKL_OK;
 }
 

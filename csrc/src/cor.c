@@ -456,7 +456,7 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     cen = skl_aligned_alloc((n_vec * sizeof(float) + 63u) & ~(size_t)63u);
     if (!ucen || !cen) goto oom;
 
-    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL, NULL}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
+    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
     skl_pool_run(&ctx->pool, ctx->simd >= SKL_SIMD_AVX2 ? centre_tasks_avx2 : centre_tasks, &job.base, (nu + COR_UNIQ_PER_TASK - 1) / COR_UNIQ_PER_TASK);
 
     for (size_t v = 0; v < n; v++) {
@@ -494,6 +494,7 @@ SKL_API int32_t skl_bind_compute_cor(skl_context *ctx, skl_bind *bind, size_t n_
 {
     if (!ctx || !bind) return SKL_ERR_NULL_ARGUMENT;
     if (n_triangles > 0 && !triangles) return SKL_ERR_NULL_ARGUMENT;
+    if (((uintptr_t)triangles & (sizeof(uint32_t) - 1)) != 0) return SKL_ERR_ALIGNMENT;
     if (n_triangles > (size_t)INT32_MAX) return SKL_ERR_INVALID_SIZE;
     if (!isfinite(sigma) || !isfinite(subdivide)) return SKL_ERR_OPTIONS;
     if (sigma == 0.0f) sigma = SKL_COR_SIGMA;
@@ -519,6 +520,7 @@ SKL_API uint32_t skl_bind_has_centers(const skl_bind *bind) { return bind && bin
 SKL_API int32_t skl_bind_get_centers(const skl_bind *bind, float *out_centers, size_t n_vertices)
 {
     if (!bind || !out_centers) return SKL_ERR_NULL_ARGUMENT;
+    if (((uintptr_t)out_centers & (sizeof(float) - 1)) != 0) return SKL_ERR_ALIGNMENT;
     if (n_vertices != bind->n_vertices) return SKL_ERR_INVALID_SIZE;
     if (!bind->cor_centers) return SKL_ERR_NO_CENTERS;
     memcpy(out_centers, bind->cor_centers, 3 * n_vertices * sizeof(float));

@@ -48,6 +48,18 @@ struct skl_bind {
     uint16_t *pairs;     /* n_slots, or NULL */
     uint16_t *pair_bones; /* n_pairs x 2: strongest bone, slot bone */
     size_t n_pairs;
+    /* DQS sign rule (dq_sign.c). Blender's rule needs each vertex's influences in the caller's order: order[slot(i, r,
+     * k)] is the canonical slot (0..k-1) of vertex i's r-th influence in that order (padding slots: r itself). The
+     * distinct pairs of bones that share a vertex (lo << 16 | hi, ascending) and each bone's lowest such partner let a
+     * call find, per bone, whether the two rules can differ at all; cooc_all: too many pairs kept, assume they can. */
+    uint32_t dq_sign;    /* SKL_DQ_SIGN_BLENDER or SKL_DQ_SIGN_STRONGEST */
+    uint8_t *order;      /* n_slots with SKL_DQ_SIGN_BLENDER, else NULL */
+    uint32_t *cooc;
+    size_t n_cooc;
+    int cooc_all;
+    uint16_t *cooc_parent; /* n_bones: lowest co-occurring bone below, or SKL_NO_PARENT */
+    uint32_t *chunk_union_at; /* n_chunks + 1: chunk c's distinct bones are chunk_union[at[c] .. at[c+1]) */
+    uint16_t *chunk_union;
     uint8_t *chunk_k;    /* n_chunks: slots a vertex in this chunk */
     size_t *chunk_base;  /* n_chunks: first slot of the chunk */
     double *rest;        /* n_bones x 12: bone rest matrices (3x4 row-major), or NULL = identity */
@@ -71,6 +83,11 @@ struct skl_bind {
     float *entry_w;        /* 16 a entry, 64-byte aligned */
     size_t n_blocks, n_entries;
 };
+
+#define SKL_NO_PARENT UINT16_MAX
+/* Most co-occurring bone pairs a bind keeps for the sign test (4 MB); beyond, every chunk takes Blender's rule the
+ * slow way (exact, scalar). */
+#define SKL_MAX_COOC (1u << 20)
 
 #define SKL_BLOCK 16u
 #define SKL_NO_BLOCK UINT32_MAX
@@ -97,6 +114,9 @@ typedef struct skl_kernel_args {
     const float *bone_scaled; /* scaled DQS on AVX-512: (n_bones + 1) x 32 (skl_pose_bones_scaled), else unused */
     float *out_pos;
     float *out_nrm; /* may be NULL */
+    /* Scalar kernels: 1 = sign by Blender's rule (bind->order), 0 = against the strongest. The SIMD kernels always
+     * sign against the strongest; context.c sends them only the chunks where both rules agree (dq_sign.c). */
+    int ordered;
 } skl_kernel_args;
 
 typedef void (*skl_kernel_fn)(const skl_kernel_args *args, size_t chunk_begin, size_t chunk_end);
@@ -130,6 +150,8 @@ struct skl_context {
     float *scales; /* (SKL_MAX_BONES + 1) x 16, aligned */
     float *pair_dqs; /* SKL_MAX_PAIRS x SKL_PAIR_SCALED_FLOATS, aligned */
     float *bone_scaled; /* (SKL_MAX_BONES + 1) x SKL_PAIR_SCALED_FLOATS, aligned (skl_pose_bones_scaled) */
+    uint8_t *suspect;   /* SKL_MAX_BONES + 1: per call, bones in a pair the sign rules may treat differently */
+    int8_t *sigma;      /* SKL_MAX_BONES + 1: per call, the sign test's choice of q or -q a bone */
 };
 
 /* pool.c */
@@ -214,6 +236,29 @@ void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
  * pair_dqs + SKL_DQ_FLOATS * n_pairs. */
 void skl_blend_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_blend_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* dq_sign.c: the DQS sign rules. */
+/* Bind time: the co-occurring pairs and lowest partners (after the slot layout). */
+int32_t skl_sign_build(struct skl_bind *b);
+void skl_sign_free(struct skl_bind *b);
+/* Blender's rule for one vertex (w, bo, ord at its slot 0, k slots 8 apart): bit j set where canonical slot j's
+ * dual quaternion is negated. */
+uint64_t skl_sign_blender(const float *dqs, const float *w, const uint16_t *bo, const uint8_t *ord, size_t k);
+/* Per call, after skl_pose_dqs: 0 when the rules agree on every vertex (then the strongest rule's kernels give
+ * Blender's result bitwise), else 1 with suspect[] marking the bones of pairs that may differ, or 2: assume every
+ * chunk may differ. */
+int skl_sign_test(uint8_t *suspect, int8_t *sigma, const float *dqs, const struct skl_bind *b);
+/* Chunk by chunk: fast_fn where the rules agree, slow_fn (a scalar kernel with ordered = 1) elsewhere. */
+typedef struct skl_sign_args {
+    skl_blend_args fast; /* first: the pool passes &fast.base */
+    skl_kernel_fn fast_fn;
+    skl_blend_args slow;
+    skl_kernel_fn slow_fn;
+    const uint8_t *suspect;
+    int all;
+    int blend; /* SKL_METHOD_BLEND: chunks whose factors are all 0 (pure LBS) never need the rule */
+} skl_sign_args;
+void skl_sign_dispatch(const skl_kernel_args *a, size_t c0, size_t c1);
 
 /* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
  * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */

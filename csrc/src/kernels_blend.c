@@ -86,9 +86,12 @@ ALWAYS_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         const float *wc = b->weights + b->chunk_base[c];
         const uint16_t *bc = b->bones + b->chunk_base[c];
+        const uint8_t *oc = a->ordered ? b->order + b->chunk_base[c] : NULL;
         for (size_t i = 0; i < nv; i++) {
             const float *w = wc + skl_slot(i, 0, k);
             const uint16_t *bo = bc + skl_slot(i, 0, k);
+            const uint8_t *ord = oc ? oc + skl_slot(i, 0, k) : NULL;
+            const uint64_t neg = ord ? skl_sign_blender(a->dqs, w, bo, ord, k) : 0;
             const float *q0 = a->dqs + SKL_DQ_FLOATS * bo[0];
             float A[16] = {0}, q[4] = {0};
             for (size_t j = 0; j < k; j++) {
@@ -96,9 +99,10 @@ ALWAYS_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
                 const float *D = a->dqs + SKL_DQ_FLOATS * bo[8 * j];
                 const float wj = w[8 * j];
                 for (int e = 0; e < 16; e++) A[e] += wj * M[e];
-                /* sign against the strongest, the dot in the order of the other kernels */
-                const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
-                const float s = d < 0.0f ? -wj : wj;
+                /* Blender's rule (neg), or against the strongest with the dot in the other kernels' order */
+                float s = wj;
+                if (ord) s = (neg >> j) & 1u ? -wj : wj;
+                else if ((D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]) < 0.0f) s = -wj;
                 for (int e = 0; e < 4; e++) q[e] += s * D[e];
             }
             const float l2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];

@@ -64,16 +64,28 @@ ALWAYS_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
     }
 }
 
-/* Blend of one vertex's dual quaternions, each sign chosen against the vertex's first (strongest) influence. */
-ALWAYS_INLINE void dq_blend(float acc[8], const float *dqs, const float *w, const uint16_t *bo, size_t k)
+/* The signed weight of slot j: negated where Blender's rule says (neg, bit j) when ord is set, else where the slot's
+ * rotation points away from the vertex's first (strongest) influence q0. Either way the blend then sums the slots in
+ * their canonical order, so where the rules agree (neg equals the strongest rule's signs, or their opposite) the
+ * result is bitwise the same. */
+ALWAYS_INLINE float signed_weight(const float *D, const float *q0, float wj, const uint8_t *ord, uint64_t neg,
+                                  size_t j)
+{
+    if (ord) return (neg >> j) & 1u ? -wj : wj;
+    const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]); /* the AVX2 kernel's order */
+    return d < 0.0f ? -wj : wj;
+}
+
+/* Blend of one vertex's dual quaternions, signed by the rule (ord: this vertex's caller order, or NULL). */
+ALWAYS_INLINE void dq_blend(float acc[8], const float *dqs, const float *w, const uint16_t *bo, const uint8_t *ord,
+                            size_t k)
 {
     const float *q0 = dqs + SKL_DQ_FLOATS * bo[0];
-    const float r0 = q0[0], r1 = q0[1], r2 = q0[2], r3 = q0[3];
+    const uint64_t neg = ord ? skl_sign_blender(dqs, w, bo, ord, k) : 0;
     for (int e = 0; e < 8; e++) acc[e] = 0.0f;
     for (size_t j = 0; j < k; j++) {
         const float *D = dqs + SKL_DQ_FLOATS * bo[8 * j];
-        const float d = (D[0] * r0 + D[2] * r2) + (D[1] * r1 + D[3] * r3); /* the AVX2 kernel's order */
-        const float s = d < 0.0f ? -w[8 * j] : w[8 * j];
+        const float s = signed_weight(D, q0, w[8 * j], ord, neg, j);
         for (int e = 0; e < 8; e++) acc[e] += s * D[e];
     }
 }
@@ -121,12 +133,13 @@ ALWAYS_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         const float *wc = b->weights + b->chunk_base[c];
         const uint16_t *bc = b->bones + b->chunk_base[c];
+        const uint8_t *oc = a->ordered ? b->order + b->chunk_base[c] : NULL;
         for (size_t i = 0; i < nv; i++) {
             /* this vertex's slots are 8 apart (see skl_slot) */
             const float *w = wc + skl_slot(i, 0, k);
             const uint16_t *bo = bc + skl_slot(i, 0, k);
             float acc[8];
-            dq_blend(acc, a->dqs, w, bo, k);
+            dq_blend(acc, a->dqs, w, bo, oc ? oc + skl_slot(i, 0, k) : NULL, k);
             const float inv2 = dq_inv2(acc);
             const size_t v = v0 + i;
             dq_apply(a->out_pos + 3 * v, acc, b->rest_pos + 3 * v, inv2);
@@ -145,10 +158,13 @@ ALWAYS_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t
         const size_t k = b->chunk_k[c], v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         const float *wc = b->weights + b->chunk_base[c];
         const uint16_t *bc = b->bones + b->chunk_base[c];
+        const uint8_t *oc = a->ordered ? b->order + b->chunk_base[c] : NULL;
         for (size_t i = 0; i < nv; i++) {
             /* this vertex's slots are 8 apart (see skl_slot) */
             const float *w = wc + skl_slot(i, 0, k);
             const uint16_t *bo = bc + skl_slot(i, 0, k);
+            const uint8_t *ord = oc ? oc + skl_slot(i, 0, k) : NULL;
+            const uint64_t neg = ord ? skl_sign_blender(a->dqs, w, bo, ord, k) : 0;
             const size_t v = v0 + i;
             const float *p = b->rest_pos + 3 * v;
             const float *q0 = a->dqs + SKL_DQ_FLOATS * bo[0];
@@ -163,8 +179,7 @@ ALWAYS_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t
                 const float hx = 0.5f * (D[0] * d[0] + D[2] * d[2] - D[3] * d[1]);
                 const float hy = 0.5f * (D[0] * d[1] + D[3] * d[0] - D[1] * d[2]);
                 const float hz = 0.5f * (D[0] * d[2] + D[1] * d[1] - D[2] * d[0]);
-                const float dot = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
-                const float s = dot < 0.0f ? -w[8 * j] : w[8 * j];
+                const float s = signed_weight(D, q0, w[8 * j], ord, neg, j);
                 for (int e = 0; e < 4; e++) acc[e] += s * D[e];
                 acc[4] += s * (D[4] + hw);
                 acc[5] += s * (D[5] + hx);

@@ -411,7 +411,7 @@ static void test_blend_option_errors(void)
     o = blend_options(NULL, 1.0001f);
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_ERR_OUT_OF_RANGE);
     o = blend_options(NULL, 0.5f);
-    o.reserved1 = 1;
+    o.dq_sign = 2; /* neither rule */
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_ERR_OPTIONS);
     o = blend_options(NULL, 0.5f);
     o.layout = 3;
@@ -419,7 +419,7 @@ static void test_blend_option_errors(void)
     /* layout 0: the fields after bone_rest are not read, whatever they hold */
     o = blend_options((const float *)(uintptr_t)1, NAN);
     o.layout = 0;
-    o.reserved1 = 7;
+    o.dq_sign = 7;
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_OK);
     skl_bind_destroy(b);
     CHECK_RC(skl_deform(NULL, NULL, SKL_METHOD_COR + 1, NULL, 0, NULL, NULL, 0), SKL_ERR_NULL_ARGUMENT);

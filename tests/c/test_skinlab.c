@@ -109,6 +109,16 @@ static skl_bind *bind_mesh(const mesh *m, const skl_bind_options *opt)
     return b;
 }
 
+/* Options with the order-independent strongest-influence sign rule. */
+static skl_bind_options strongest_options(void)
+{
+    skl_bind_options o;
+    memset(&o, 0, sizeof o);
+    o.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    o.dq_sign = SKL_DQ_SIGN_STRONGEST;
+    return o;
+}
+
 static void mat_identity(float *m)
 {
     memset(m, 0, 12 * sizeof(float));
@@ -333,7 +343,8 @@ static void test_twist_180_candy_wrapper(void)
     mesh_free(&m);
 }
 
-/* The same influences in another order, with one split into duplicates, give bitwise the same result. */
+/* With the strongest-influence sign rule, the same influences in another order, with one split into duplicates,
+ * give bitwise the same result (Blender's rule takes the order as an input: test_dq_sign_rules). */
 static void test_influence_order_independent(void)
 {
     mesh a;
@@ -353,7 +364,8 @@ static void test_influence_order_independent(void)
         }
     }
     c.off[a.n] = (uint32_t)k;
-    skl_bind *ba = bind_mesh(&a, NULL), *bc = bind_mesh(&c, NULL);
+    const skl_bind_options so = strongest_options();
+    skl_bind *ba = bind_mesh(&a, &so), *bc = bind_mesh(&c, &so);
     CHECK(skl_bind_influence_count(ba) == skl_bind_influence_count(bc));
     skl_context *ctx = new_ctx(2, 0);
     float mats[12 * 12];
@@ -931,9 +943,14 @@ static void ref_bone_of(ref_bone *o, const float *M, const float *B)
     for (int k = 0; k < 4; k++) o->dual[k] *= 0.5;
 }
 
-/* One vertex: influences (bone, weight) already normalised; strongest is the one with the largest weight. */
-static void ref_dqs_vertex(double out[3], const ref_bone *bones, const uint32_t *bi, const float *w, int n,
-                           const float *p)
+/* The sign rules of the reference: Blender's (add_weighted_dq_dq: each influence, in the order given, against the
+ * running sum; negated where the dot is < 0) and the strongest influence's. */
+enum { REF_BLENDER, REF_STRONGEST };
+
+/* One vertex: influences (bone, weight) in the caller's order, duplicates merged. *margin (if not NULL): the
+ * smallest |dot| / |sum| of Blender's decisions, where a float implementation may decide otherwise near 0. */
+static void ref_dqs_vertex_rule(double out[3], const ref_bone *bones, const uint32_t *bi, const float *w, int n,
+                                const float *p, int rule, double *margin)
 {
     int s = 0;
     for (int j = 1; j < n; j++)
@@ -941,14 +958,19 @@ static void ref_dqs_vertex(double out[3], const ref_bone *bones, const uint32_t 
     double sum = 0;
     for (int j = 0; j < n; j++) sum += w[j];
     double b0[4] = {0}, be[4] = {0};
+    if (margin) *margin = INFINITY;
     for (int j = 0; j < n; j++) {
         const ref_bone *bo = bones + bi[j];
         double d[4] = {0, 0, 0, 0}, ext[4];
         for (int r = 0; r < 3; r++)
             d[r + 1] = bo->sc.m[r][0] * p[0] + bo->sc.m[r][1] * p[1] + bo->sc.m[r][2] * p[2] + bo->sc.m[r][3] - p[r];
         qmul(ext, bo->q, d);
-        const double *q0 = bones[bi[s]].q;
+        const double *q0 = rule == REF_STRONGEST ? bones[bi[s]].q : b0;
         double dot = bo->q[0] * q0[0] + bo->q[1] * q0[1] + bo->q[2] * q0[2] + bo->q[3] * q0[3];
+        if (rule == REF_BLENDER && j > 0 && margin) {
+            const double l = sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2] + b0[3] * b0[3]);
+            *margin = fmin(*margin, fabs(dot) / l);
+        }
         double ww = (dot < 0 ? -1 : 1) * w[j] / sum;
         for (int k = 0; k < 4; k++) b0[k] += ww * bo->q[k], be[k] += ww * (bo->dual[k] + 0.5 * ext[k]);
     }
@@ -958,6 +980,21 @@ static void ref_dqs_vertex(double out[3], const ref_bone *bones, const uint32_t 
     double conj[4] = {b0[0], -b0[1], -b0[2], -b0[3]}, t[4];
     qmul(t, be, conj);
     for (int r = 0; r < 3; r++) out[r] = R.m[r][0] * p[0] + R.m[r][1] * p[1] + R.m[r][2] * p[2] + 2 * t[r + 1];
+}
+
+/* Vertex v's influences in the caller's order with duplicates merged at their first entry, as the library keeps
+ * them; returns how many. */
+static int merged_influences(const mesh *m, size_t v, uint32_t bi[16], float w[16])
+{
+    int cnt = 0;
+    for (uint32_t j = m->off[v]; j < m->off[v + 1]; j++) {
+        int f = -1;
+        for (int q = 0; q < cnt; q++)
+            if (bi[q] == m->bone[j]) f = q;
+        if (f >= 0) w[f] += m->w[j];
+        else bi[cnt] = m->bone[j], w[cnt++] = m->w[j];
+    }
+    return cnt;
 }
 
 static void rigid_rest(float *B, size_t n)
@@ -1005,33 +1042,155 @@ static void test_dqs_scaled_matches_reference(void)
     float *op = alloc_out(m.n), *on = alloc_out(m.n);
     CHECK_RC(skl_deform(ctx, b, SKL_METHOD_DQS, M, 9, op, on, m.n), SKL_OK);
     double e = 0, scale_ref = 0;
+    size_t skipped = 0;
     for (size_t v = 0; v < m.n; v++) {
-        double ref[3];
-        int n = (int)(m.off[v + 1] - m.off[v]);
-        /* merge duplicates first, as the library does */
+        double ref[3], margin;
         uint32_t bi[16];
         float w[16];
-        int cnt = 0;
-        for (int j = 0; j < n; j++) {
-            uint32_t bone = m.bone[m.off[v] + (uint32_t)j];
-            int f = -1;
-            for (int q = 0; q < cnt; q++)
-                if (bi[q] == bone) f = q;
-            if (f >= 0) w[f] += m.w[m.off[v] + (uint32_t)j];
-            else bi[cnt] = bone, w[cnt++] = m.w[m.off[v] + (uint32_t)j];
+        int cnt = merged_influences(&m, v, bi, w);
+        ref_dqs_vertex_rule(ref, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
+        if (margin < 1e-4) { /* a decision within float rounding of 0: either sign is Blender's, in float */
+            skipped++;
+            continue;
         }
-        ref_dqs_vertex(ref, rb, bi, w, cnt, m.pos + 3 * v);
         for (int k = 0; k < 3; k++) {
             e = fmax(e, fabs(op[3 * v + (size_t)k] - ref[k]));
             scale_ref = fmax(scale_ref, fabs(ref[k]));
         }
     }
+    CHECK(skipped < m.n / 100);
     CHECK(e < 2e-5 * fmax(1.0, scale_ref));
     CHECK(all_finite(on, 3 * m.n));
     free(op);
     free(on);
     skl_context_destroy(ctx);
     skl_bind_destroy(b);
+    mesh_free(&m);
+}
+
+/* Rotation about z by a (radians) about the origin, then translated by t. */
+static void z_rotation(float *M, float a, float tx, float ty)
+{
+    const float axis[3] = {0, 0, 1}, c[3] = {0, 0, 0}, t[3] = {tx, ty, 0.1f};
+    mat_rotation(M, axis, a, c, t);
+}
+
+/* Blender's sign rule (the default) against the double-precision reference of add_weighted_dq_dq, and the
+ * strongest-influence rule against its own. Bones 0, 1, 2 turn 0, 120 and 240 degrees about z (quaternion dots 0.5,
+ * -0.5, 0.5: no hemisphere holds all three). A vertex weighted (0.3 on bone 2, 0.2 on bone 0, 0.5 on bone 1), in
+ * that order, is where the rules part: Blender negates bone 0 (against 0.3 q2), the strongest rule (bone 1) negates
+ * none. Every third chunk holds such vertices in random orders and weights; the others use bones 3..5, which turn
+ * little (the rules agree). At every SIMD level and on 1 and 2 threads; BLEND at factor 1 follows the same rule. */
+static void test_dq_sign_rules(void)
+{
+    const size_t n = 3000, nb = 6;
+    mesh m;
+    mesh_alloc(&m, n, 3 * n, nb);
+    size_t k = 0, parting = 0;
+    for (size_t v = 0; v < n; v++) {
+        m.off[v] = (uint32_t)k;
+        for (int e = 0; e < 3; e++) m.pos[3 * v + (size_t)e] = rndf(-1, 1), m.nrm[3 * v + (size_t)e] = rndf(-1, 1);
+        const int wide = (v / 64) % 3 == 0;
+        uint32_t bo[3] = {0, 1, 2};
+        float w[3] = {rndf(0.05f, 1), rndf(0.05f, 1), rndf(0.05f, 1)};
+        if (v % 5 == 0) { /* the case of the comment, exactly */
+            bo[0] = 2, bo[1] = 0, bo[2] = 1, w[0] = 0.3f, w[1] = 0.2f, w[2] = 0.5f;
+        } else {
+            for (int e = 2; e > 0; e--) { /* a random order */
+                const int f = (int)(rnd() % (uint32_t)(e + 1));
+                const uint32_t x = bo[e];
+                bo[e] = bo[f], bo[f] = x;
+            }
+        }
+        for (int e = 0; e < 3; e++) {
+            m.bone[k] = wide ? bo[e] : bo[e] + 3;
+            m.w[k++] = w[e];
+        }
+    }
+    m.off[n] = (uint32_t)k;
+    float M[6 * 12];
+    z_rotation(M, 0.0f, 0.1f, 0.0f);
+    z_rotation(M + 12, 2.0943951f, 0.0f, 0.2f);
+    z_rotation(M + 24, 4.1887902f, -0.1f, 0.0f);
+    z_rotation(M + 36, 0.2f, 0.0f, 0.0f);
+    z_rotation(M + 48, -0.3f, 0.1f, 0.1f);
+    z_rotation(M + 60, 0.4f, 0.0f, -0.1f);
+    ref_bone rb[6];
+    float ident[12];
+    mat_identity(ident);
+    for (size_t i = 0; i < nb; i++) ref_bone_of(rb + i, M + 12 * i, ident);
+    double *ref[2];
+    for (int r = 0; r < 2; r++) ref[r] = malloc(3 * n * sizeof(double));
+    size_t skipped = 0;
+    for (size_t v = 0; v < n; v++) {
+        uint32_t bi[16];
+        float w[16];
+        double margin;
+        const int cnt = merged_influences(&m, v, bi, w);
+        ref_dqs_vertex_rule(ref[REF_BLENDER] + 3 * v, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
+        ref_dqs_vertex_rule(ref[REF_STRONGEST] + 3 * v, rb, bi, w, cnt, m.pos + 3 * v, REF_STRONGEST, NULL);
+        if (margin < 1e-3) skipped++;
+        double d = 0;
+        for (int e = 0; e < 3; e++) d = fmax(d, fabs(ref[0][3 * v + (size_t)e] - ref[1][3 * v + (size_t)e]));
+        parting += d > 0.05;
+    }
+    CHECK(parting > n / 20); /* the rules really part here */
+    CHECK(skipped < n / 50);
+    const skl_bind_options so = strongest_options();
+    skl_bind *bb = bind_mesh(&m, NULL), *bs = bind_mesh(&m, &so);
+    skl_bind_options blend1;
+    memset(&blend1, 0, sizeof blend1);
+    blend1.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    blend1.blend_factor = 1.0f;
+    skl_bind *bf = bind_mesh(&m, &blend1);
+    const uint32_t flags[3] = {0, SKL_CONTEXT_FORCE_AVX2, SKL_CONTEXT_FORCE_SCALAR};
+    float *p1 = alloc_out(n), *n1 = alloc_out(n), *p2 = alloc_out(n), *n2 = alloc_out(n), *lv0 = alloc_out(n);
+    for (int lv = 0; lv < 3; lv++) {
+        skl_context *c1 = new_ctx(1, flags[lv]), *c2 = new_ctx(2, flags[lv]);
+        for (int r = 0; r < 2; r++) {
+            skl_bind *b = r == REF_BLENDER ? bb : bs;
+            CHECK_RC(skl_deform(c1, b, SKL_METHOD_DQS, M, nb, p1, n1, n), SKL_OK);
+            CHECK_RC(skl_deform(c2, b, SKL_METHOD_DQS, M, nb, p2, n2, n), SKL_OK);
+            CHECK(memcmp(p1, p2, 3 * n * sizeof(float)) == 0 && memcmp(n1, n2, 3 * n * sizeof(float)) == 0);
+            double e = 0;
+            for (size_t v = 0; v < n; v++) {
+                uint32_t bi[16];
+                float w[16];
+                double margin = 1;
+                const int cnt = merged_influences(&m, v, bi, w);
+                double tmp[3];
+                ref_dqs_vertex_rule(tmp, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
+                if (r == REF_BLENDER && margin < 1e-3) continue;
+                for (int q = 0; q < 3; q++) e = fmax(e, fabs(p1[3 * v + (size_t)q] - ref[r][3 * v + (size_t)q]));
+            }
+            if (e >= 1e-5) fprintf(stderr, "  level %d rule %d: %.3g from the reference\n", lv, r, e);
+            CHECK(e < 1e-5);
+            if (r == REF_BLENDER) {
+                if (lv == 0) memcpy(lv0, p1, 3 * n * sizeof(float));
+                /* BLEND at factor 1 is DQS, by the same rule */
+                CHECK_RC(skl_deform(c2, bf, SKL_METHOD_BLEND, M, nb, p2, n2, n), SKL_OK);
+                double d = 0;
+                for (size_t i = 0; i < 3 * n; i++) d = fmax(d, fabs(p1[i] - p2[i]));
+                CHECK(d < 1e-5);
+            }
+        }
+        skl_context_destroy(c1);
+        skl_context_destroy(c2);
+    }
+    /* Where the rules agree (a pose turning every bone by less than 90 degrees), Blender's rule is bitwise the
+     * strongest rule's result, at every level. */
+    for (size_t i = 0; i < nb; i++) z_rotation(M + 12 * i, rndf(-1.5f, 1.5f), rndf(-0.2f, 0.2f), 0.0f);
+    for (int lv = 0; lv < 3; lv++) {
+        skl_context *c2 = new_ctx(2, flags[lv]);
+        CHECK_RC(skl_deform(c2, bb, SKL_METHOD_DQS, M, nb, p1, n1, n), SKL_OK);
+        CHECK_RC(skl_deform(c2, bs, SKL_METHOD_DQS, M, nb, p2, n2, n), SKL_OK);
+        CHECK(memcmp(p1, p2, 3 * n * sizeof(float)) == 0 && memcmp(n1, n2, 3 * n * sizeof(float)) == 0);
+        skl_context_destroy(c2);
+    }
+    free(p1), free(n1), free(p2), free(n2), free(lv0), free(ref[0]), free(ref[1]);
+    skl_bind_destroy(bb);
+    skl_bind_destroy(bs);
+    skl_bind_destroy(bf);
     mesh_free(&m);
 }
 
@@ -1158,6 +1317,43 @@ static void test_result_codes(void)
     skl_context_destroy(ctx);
     skl_bind_destroy(NULL);
     skl_context_destroy(NULL);
+    /* Every array aligned to its element type: one offset by a byte is SKL_ERR_ALIGNMENT, nothing read or written
+     * (UBSan calls a float load from it undefined behaviour). */
+    {
+        _Alignas(16) unsigned char raw[128 + 1];
+        float *mis = (float *)(void *)(raw + 1);
+        uint32_t *mis_u = (uint32_t *)(void *)(raw + 1);
+        b = (skl_bind *)&b;
+        CHECK_RC(skl_bind_create(2, mis, nrm, off, bone, w, 2, NULL, &b), SKL_ERR_ALIGNMENT);
+        CHECK(b == NULL);
+        CHECK_RC(skl_bind_create(2, pos, mis, off, bone, w, 2, NULL, &b), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_create(2, pos, nrm, mis_u, bone, w, 2, NULL, &b), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_create(2, pos, nrm, off, mis_u, w, 2, NULL, &b), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_create(2, pos, nrm, off, bone, mis, 2, NULL, &b), SKL_ERR_ALIGNMENT);
+        skl_bind_options ao;
+        memset(&ao, 0, sizeof ao);
+        ao.bone_rest = mis;
+        CHECK_RC(skl_bind_create(2, pos, nrm, off, bone, w, 2, &ao, &b), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_create(2, pos, nrm, off, bone, w, 2, (const skl_bind_options *)(const void *)(raw + 1), &b),
+                 SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_create(2, pos, nrm, off, bone, w, 2, NULL, &b), SKL_OK);
+        skl_context *ac = new_ctx(1, 0);
+        float am[24], out[6], onr[6];
+        mat_identity(am);
+        mat_identity(am + 12);
+        memset(raw, 0x5A, sizeof raw);
+        CHECK_RC(skl_deform(ac, b, SKL_METHOD_DQS, am, 2, mis, onr, 2), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_deform(ac, b, SKL_METHOD_DQS, am, 2, out, mis, 2), SKL_ERR_ALIGNMENT);
+        for (size_t i = 0; i < sizeof raw; i++) CHECK(raw[i] == 0x5A);
+        memcpy(raw + 1, am, sizeof am);
+        CHECK_RC(skl_deform(ac, b, SKL_METHOD_LBS, mis, 2, out, onr, 2), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_deform(ac, b, SKL_METHOD_LBS, am, 2, out, onr, 2), SKL_OK);
+        CHECK_RC(skl_bind_get_centers(b, mis, 2), SKL_ERR_ALIGNMENT);
+        CHECK_RC(skl_bind_compute_cor(ac, b, 1, mis_u, 0.0f, 0.0f), SKL_ERR_ALIGNMENT);
+        skl_context_destroy(ac);
+        skl_bind_destroy(b);
+        b = NULL;
+    }
 }
 
 /* Truncated and hostile inputs: every one is refused, no bind is made, no output is written. */
@@ -1246,12 +1442,14 @@ static void test_hostile_bind_inputs(void)
 }
 
 /* A truncated skin (the first t vertices of the same arrays) is valid, and deforms those vertices exactly as the
- * full skin does. */
+ * full skin does. With the strongest rule: under Blender's, a chunk whose vertices the rules part on runs another
+ * kernel (dq_sign.c), and the prefix's last chunk holds fewer vertices than the full skin's. */
 static void test_truncated_prefix_binds(void)
 {
     mesh m;
     make_random(&m, 150, 7, 5);
-    skl_bind *full = bind_mesh(&m, NULL);
+    const skl_bind_options so = strongest_options();
+    skl_bind *full = bind_mesh(&m, &so);
     skl_context *ctx = new_ctx(1, 0);
     float mats[7 * 12];
     random_rigid(mats, 7, 2.5f);
@@ -1260,7 +1458,7 @@ static void test_truncated_prefix_binds(void)
         CHECK_RC(skl_deform(ctx, full, method, mats, 7, fp, fn, m.n), SKL_OK);
         for (size_t t = 1; t <= m.n; t++) {
             skl_bind *b = NULL;
-            CHECK_RC(skl_bind_create(t, m.pos, m.nrm, m.off, m.bone, m.w, m.n_bones, NULL, &b), SKL_OK);
+            CHECK_RC(skl_bind_create(t, m.pos, m.nrm, m.off, m.bone, m.w, m.n_bones, &so, &b), SKL_OK);
             fill_sentinel(op, m.n);
             CHECK_RC(skl_deform(ctx, b, method, mats, 7, op, on, t), SKL_OK);
             int same = 1;
@@ -1481,6 +1679,7 @@ int main(int argc, char **argv)
     RUN(test_lbs_nonuniform_scale_normals);
     RUN(test_dqs_scaled_matches_reference);
     RUN(test_dqs_single_scaled_bone_is_exact);
+    RUN(test_dq_sign_rules);
     RUN(test_result_codes);
     RUN(test_hostile_bind_inputs);
     RUN(test_truncated_prefix_binds);

@@ -106,6 +106,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memset(&opt, 0, sizeof opt);
     opt.max_influences = u8(&r) % 6u;
     opt.bone_rest = with_rest ? rest : NULL;
+    if (flags & 2) { /* either DQS sign rule (layout 0 and NULL options take Blender's) */
+        opt.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+        opt.dq_sign = (flags >> 2) & 1u;
+    }
     if (method == SKL_METHOD_BLEND) {
         opt.layout = SKL_BIND_OPTIONS_LAYOUT_2;
         for (size_t v = 0; v < n; v++) blend[v] = (mode & 1) ? f32(&r, mode) : (float)u8(&r) / 255.0f;
