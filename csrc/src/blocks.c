@@ -13,11 +13,13 @@
  * entry: 12 FMAs for 16 lanes; of a slot in the AVX2 kernel: 2 FMAs and 4 loads for one vertex). */
 #define MAX_ENTRIES_PER_SLOT 4u
 
+/* Every SIMD level reads the blocks (AVX-512 16 lanes a block, AVX2 and NEON 8 at a time); only a bind made for the
+ * scalar kernels goes without. */
 static int blocks_wanted(void)
 {
     const char *env = getenv("SKINLAB_SIMD");
-    if (env && (strcmp(env, "scalar") == 0 || strcmp(env, "avx2") == 0)) return 0;
-    return skl_cpu_has_avx512();
+    if (env && strcmp(env, "scalar") == 0) return 0;
+    return skl_cpu_has_avx2();
 }
 
 void skl_blocks_free(skl_bind *b)
@@ -123,7 +125,7 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
                 E[e].bone = list[e];
                 E[e].pair = 0;
                 E[e].strong = 0;
-                E[e].pad = 0;
+                E[e].lanes = 0;
             }
             for (size_t i = g; i < g + n; i++) {
                 const size_t l = i - g;
@@ -133,6 +135,7 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
                     size_t e = 0;
                     while (list[e] != bo[s]) e++; /* present: the union holds every nonzero slot's bone */
                     W[SKL_BLOCK * e + l] = w[s];
+                    E[e].lanes = (uint16_t)(E[e].lanes | (1u << l));
                     if (uniform) E[e].pair = pr[s];
                     if (j == 0) E[e].strong = (uint16_t)(E[e].strong | (1u << l));
                 }

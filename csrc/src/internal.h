@@ -100,7 +100,7 @@ typedef struct skl_block_entry {
     uint16_t bone;
     uint16_t pair;      /* uniform blocks: the pair (strongest, bone), for its pre-signed dual quaternion */
     uint16_t strong;    /* lanes (bit l) whose strongest bone this is */
-    uint16_t pad;
+    uint16_t lanes;     /* lanes (bit l) with a nonzero weight: the 8-lane kernels skip a half without any */
 } skl_block_entry;
 
 /* What one kernel call needs; the per-bone tables live in the context, computed for this pose. */
@@ -189,8 +189,8 @@ void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 
-/* blocks.c: builds the blocks from the slot layout (after the pairs) when the CPU has AVX-512, unless SKINLAB_SIMD
- * says otherwise; returns the bytes a deform reads from them in place of the slots they stand for. */
+/* blocks.c: builds the blocks from the slot layout (after the pairs) when the CPU has AVX2 (x86-64) or NEON (arm64),
+ * unless SKINLAB_SIMD=scalar; returns the bytes a deform reads from them in place of the slots they stand for. */
 int32_t skl_blocks_build(struct skl_bind *b, size_t *slot_bytes_saved, size_t *block_bytes);
 void skl_blocks_free(struct skl_bind *b);
 

@@ -176,10 +176,156 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
     }
 }
 
-AVX2 void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chunks(a, c0, c1, 0); }
-AVX2 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { lbs_chunks(a, c0, c1, 1); }
-AVX2 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 0); }
-AVX2 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { dqs_chunks(a, c0, c1, 1); }
+/* ---- LBS and DQS on the shared-bone blocks (blocks.c), 8 lanes at a time: a block of 16 vertices as two halves.
+ * As in kernels_avx512.c, an entry (one bone of the block) costs one FMA per matrix value (12 for LBS, 8 for DQS) for
+ * 8 vertices, the value broadcast from the per-call table, instead of a bone's matrix loaded per vertex and slot; an
+ * entry without weight in a half is skipped. Then the 8 vertices are transformed as structure of arrays. Chunks left
+ * in the slot layout take the per-slot code above. */
+
+typedef struct half_ref {
+    const skl_block *B;
+    const skl_block_entry *E;
+    const float *W; /* the block's weights, 16 an entry, already offset to this half */
+    size_t v;       /* first vertex */
+    size_t n;       /* lanes in use (1..8) */
+    unsigned h;     /* 0: lanes 0-7 of the block, 1: lanes 8-15 */
+} half_ref;
+
+/* An entry's lanes (bits) in this half, as 8 bits. */
+AVX2_INLINE unsigned half_bits(uint16_t mask, unsigned h) { return (unsigned)(mask >> (8u * h)) & 0xFFu; }
+
+/* 8 bits to 8 lanes of all ones or zero. */
+AVX2_INLINE __m256 lane_mask(unsigned bits) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32((int)bits), bit), bit));
+}
+
+/* The blended 3x4 matrix of each lane: m[0..2] column 0 xyz, m[3..5] column 1, m[6..8] column 2, m[9..11]
+ * translation. */
+AVX2_INLINE void lbs_blend8(const skl_kernel_args *a, const half_ref *r, __m256 m[12]) {
+    _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = _mm256_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!half_bits(r->E[u].lanes, r->h)) continue;
+        const float *M = a->mats + SKL_MAT_FLOATS * r->E[u].bone;
+        const __m256 w = _mm256_load_ps(r->W + SKL_BLOCK * u);
+        _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
+            _Pragma("GCC unroll 16") for (int row = 0; row < 3; row++)
+                m[3 * col + row] = _mm256_fmadd_ps(w, _mm256_broadcast_ss(M + 4 * col + row), m[3 * col + row]);
+    }
+}
+
+/* The blended dual quaternion of each lane (real w x y z, dual w x y z), each entry signed against the lane's
+ * strongest bone: from the pair table where the whole block shares its strongest bone, else per lane, the dot summed
+ * (0+2)+(1+3) as the other kernels do. */
+AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 acc[8]) {
+    _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
+    const skl_block_entry *E = r->E;
+    if (r->B->uniform) {
+        for (size_t u = 0; u < r->B->n; u++) {
+            if (!half_bits(E[u].lanes, r->h)) continue;
+            const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
+            const __m256 w = _mm256_load_ps(r->W + SKL_BLOCK * u);
+            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
+                acc[e] = _mm256_fmadd_ps(w, _mm256_broadcast_ss(D + e), acc[e]);
+        }
+        return;
+    }
+    __m256 q0[4];
+    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q0[e] = _mm256_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        const unsigned bits = half_bits(E[u].strong, r->h);
+        if (!bits) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        const __m256 mk = lane_mask(bits);
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) q0[e] = _mm256_blendv_ps(q0[e], _mm256_broadcast_ss(D + e), mk);
+    }
+    const __m256 neg0 = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
+    for (size_t u = 0; u < r->B->n; u++) {
+        if (!half_bits(E[u].lanes, r->h)) continue;
+        const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+        __m256 d[8];
+        _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) d[e] = _mm256_broadcast_ss(D + e);
+        const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d[0], q0[0]), _mm256_mul_ps(d[2], q0[2])),
+                                         _mm256_add_ps(_mm256_mul_ps(d[1], q0[1]), _mm256_mul_ps(d[3], q0[3])));
+        const __m256 w = _mm256_xor_ps(_mm256_load_ps(r->W + SKL_BLOCK * u),
+                                       _mm256_and_ps(_mm256_cmp_ps(dot, zero, _CMP_LT_OQ), neg0));
+        _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm256_fmadd_ps(w, d[e], acc[e]);
+    }
+}
+
+enum { B_LBS, B_DQS };
+
+AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more, const int method,
+                          const int with_normals) {
+    const skl_bind *b = a->bind;
+    __m256 px, py, pz, ox, oy, oz;
+    load_soa3(b->rest_pos + 3 * r->v, &px, &py, &pz);
+    if (method == B_LBS) {
+        __m256 m[12];
+        lbs_blend8(a, r, m);
+        ox = _mm256_fmadd_ps(m[0], px, _mm256_fmadd_ps(m[3], py, _mm256_fmadd_ps(m[6], pz, m[9])));
+        oy = _mm256_fmadd_ps(m[1], px, _mm256_fmadd_ps(m[4], py, _mm256_fmadd_ps(m[7], pz, m[10])));
+        oz = _mm256_fmadd_ps(m[2], px, _mm256_fmadd_ps(m[5], py, _mm256_fmadd_ps(m[8], pz, m[11])));
+        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n, more);
+        if (with_normals) {
+            __m256 nx, ny, nz;
+            load_soa3(b->rest_nrm + 3 * r->v, &nx, &ny, &nz);
+            /* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns */
+            const __m256 *a0 = m, *a1 = m + 3, *a2 = m + 6;
+            __m256 c[3];
+            _Pragma("GCC unroll 16") for (int i = 0; i < 3; i++) {
+                const int j = (i + 1) % 3, k = (i + 2) % 3;
+                const __m256 c12 = _mm256_fmsub_ps(a1[j], a2[k], _mm256_mul_ps(a1[k], a2[j]));
+                const __m256 c20 = _mm256_fmsub_ps(a2[j], a0[k], _mm256_mul_ps(a2[k], a0[j]));
+                const __m256 c01 = _mm256_fmsub_ps(a0[j], a1[k], _mm256_mul_ps(a0[k], a1[j]));
+                c[i] = _mm256_fmadd_ps(nx, c12, _mm256_fmadd_ps(ny, c20, _mm256_mul_ps(nz, c01)));
+            }
+            __m256 uy, uz;
+            const __m256 ux = unit_or_zero8(c[0], c[1], c[2], &uy, &uz);
+            store_soa3(a->out_nrm + 3 * r->v, ux, uy, uz, r->n, more);
+        }
+    } else {
+        __m256 q[8];
+        dq_blend8(a, r, q);
+        const __m256 inv2 = dq_inv2_8(q[0], q[1], q[2], q[3]);
+        dq_point8(q, inv2, px, py, pz, &ox, &oy, &oz);
+        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n, more);
+        if (with_normals) {
+            __m256 nx, ny, nz;
+            load_soa3(b->rest_nrm + 3 * r->v, &nx, &ny, &nz);
+            rotate8(q[0], q[1], q[2], q[3], inv2, &nx, &ny, &nz);
+            store_soa3(a->out_nrm + 3 * r->v, nx, ny, nz, r->n, more);
+        }
+    }
+}
+
+AVX2_INLINE void run_blocks8(const skl_kernel_args *a, size_t c0, size_t c1, const int method, const int with_normals) {
+    const skl_bind *b = a->bind;
+    for (size_t c = c0; c < c1; c++) {
+        uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
+        if (blk == SKL_NO_BLOCK) {
+            if (method == B_LBS) lbs_chunks(a, c, c + 1, with_normals);
+            else dqs_chunks(a, c, c + 1, with_normals);
+            continue;
+        }
+        const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
+            const skl_block *B = b->blocks + blk;
+            for (unsigned h = 0; h < 2; h++) {
+                const size_t first = g + 8u * h;
+                if (first >= nv) break;
+                const half_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first + 8u * h,
+                                    v0 + first, nv - first < 8 ? nv - first : 8, h};
+                one_half(a, &r, first + 8 < nv, method, with_normals);
+            }
+        }
+    }
+}
+
+AVX2 void skl_lbs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks8(a, c0, c1, B_LBS, 0); }
+AVX2 void skl_lbs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks8(a, c0, c1, B_LBS, 1); }
+AVX2 void skl_dqs_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks8(a, c0, c1, B_DQS, 0); }
+AVX2 void skl_dqs_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1) { run_blocks8(a, c0, c1, B_DQS, 1); }
 
 /* Signed real and dual parts of slot j for the 8 lanes: from the pair table when the bind has one, else signed
  * here against the strongest influence (q0, the lanes' slot-0 real parts), with the scalar kernels' dot order. */
