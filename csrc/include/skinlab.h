@@ -91,13 +91,15 @@ typedef enum skl_method {
 } skl_method;
 
 /* Context flags. */
-#define SKL_CONTEXT_FORCE_SCALAR 1u /* never use the AVX2/FMA or AVX-512 kernels (tests, benchmarks) */
-#define SKL_CONTEXT_FORCE_AVX2 2u   /* no AVX-512 kernels (tests, benchmarks); scalar on a CPU without AVX2 */
+#define SKL_CONTEXT_FORCE_SCALAR 1u /* only the portable kernels (tests, benchmarks) */
+#define SKL_CONTEXT_FORCE_AVX2 2u   /* no AVX-512 kernels (tests, benchmarks): AVX2 on x86-64 (scalar on a CPU without
+                                     * it); on arm64 NEON, as without the flag */
 
 /* SIMD levels reported by skl_context_simd(). */
 #define SKL_SIMD_SCALAR 0u
 #define SKL_SIMD_AVX2 1u
 #define SKL_SIMD_AVX512 2u /* AVX-512 kernels on shared-bone blocks (every method); AVX2 where a chunk has none */
+#define SKL_SIMD_NEON 3u   /* arm64: NEON LBS and DQS on shared-bone blocks; the portable kernels for the rest */
 
 typedef struct skl_context skl_context;
 typedef struct skl_bind skl_bind;
@@ -161,7 +163,8 @@ SKL_API const char *skl_result_string(int32_t code);
 
 /* Creates a context with a persistent worker pool of n_threads threads (0 = one a core; capped at 256).
  * flags: 0, SKL_CONTEXT_FORCE_SCALAR or SKL_CONTEXT_FORCE_AVX2 (others: SKL_ERR_OPTIONS). The environment variable
- * SKINLAB_SIMD=scalar or =avx2 caps the level the same way. Writes the new context to *out_ctx (NULL on error). */
+ * SKINLAB_SIMD caps the level the same way: =scalar on every CPU, =avx2 on x86-64 (=neon on arm64 is the default
+ * level there). Writes the new context to *out_ctx (NULL on error). */
 SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx);
 
 /* Stops the workers and frees the context. NULL is a no-op. Must not run while a call on ctx is in progress. */
@@ -170,8 +173,8 @@ SKL_API void skl_context_destroy(skl_context *ctx);
 /* Returns the number of threads the context computes with (>= 1), or 0 for a NULL context. */
 SKL_API uint32_t skl_context_threads(const skl_context *ctx);
 
-/* Returns the SIMD level the context's kernels use (SKL_SIMD_SCALAR, SKL_SIMD_AVX2 or SKL_SIMD_AVX512), chosen at
- * run time from the CPU, the flags and SKINLAB_SIMD. */
+/* Returns the SIMD level the context's kernels use (SKL_SIMD_SCALAR, SKL_SIMD_AVX2, SKL_SIMD_AVX512 or
+ * SKL_SIMD_NEON), chosen at run time from the CPU, the flags and SKINLAB_SIMD. */
 SKL_API uint32_t skl_context_simd(const skl_context *ctx);
 
 /* Validates the skin and builds the kernels' layout.

@@ -19,7 +19,7 @@ static int blocks_wanted(void)
 {
     const char *env = getenv("SKINLAB_SIMD");
     if (env && strcmp(env, "scalar") == 0) return 0;
-    return skl_cpu_has_avx2();
+    return SKL_ARM64 || skl_cpu_has_avx2();
 }
 
 void skl_blocks_free(skl_bind *b)

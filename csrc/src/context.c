@@ -28,9 +28,13 @@ static uint32_t detect_simd(uint32_t flags)
     if (flags & SKL_CONTEXT_FORCE_SCALAR) return SKL_SIMD_SCALAR;
     const char *env = getenv("SKINLAB_SIMD");
     if (env && strcmp(env, "scalar") == 0) return SKL_SIMD_SCALAR;
+#if SKL_ARM64
+    return SKL_SIMD_NEON; /* Advanced SIMD is part of every arm64 CPU */
+#else
     if (!skl_cpu_has_avx2()) return SKL_SIMD_SCALAR;
     if ((flags & SKL_CONTEXT_FORCE_AVX2) || (env && strcmp(env, "avx2") == 0)) return SKL_SIMD_AVX2;
     return skl_cpu_has_avx512() ? SKL_SIMD_AVX512 : SKL_SIMD_AVX2;
+#endif
 }
 
 SKL_API int32_t skl_context_create(uint32_t n_threads, uint32_t flags, skl_context **out_ctx)
@@ -101,25 +105,58 @@ static int overlaps(const void *a, size_t na, const void *b, size_t nb)
     return x < y + nb && y < x + na;
 }
 
-/* The kernels by method, SIMD level (SKL_SIMD_*) and normals. A NULL entry has no kernel at that level: the
- * scalar one runs (BLEND's NULL: the generic skl_blend_chunks, which mixes the level's LBS and DQS kernels). */
+/* The kernels by method, SIMD level (SKL_SIMD_*) and normals. A NULL entry has no kernel at that level (or none in
+ * this build: X86 and ARM name a kernel only where it is compiled): the scalar one runs, and BLEND, whose scalar
+ * entry is NULL, mixes the level's LBS and DQS kernels chunk by chunk (skl_blend_chunks). */
 enum { K_LBS, K_DQS, K_DQS_SCALED, K_COR, K_BLEND, K_COUNT };
-#define N_LEVELS 3u
+#define N_LEVELS 4u
+#if SKL_X86_64
+#define X86(f) f
+#else
+#define X86(f) NULL
+#endif
+#if SKL_ARM64
+#define ARM(f) f
+#else
+#define ARM(f) NULL
+#endif
 static const skl_kernel_fn kernels[K_COUNT][N_LEVELS][2] = {
-    [K_LBS] = {{skl_lbs_scalar, skl_lbs_n_scalar}, {skl_lbs_avx2, skl_lbs_n_avx2}, {skl_lbs_avx512, skl_lbs_n_avx512}},
-    [K_DQS] = {{skl_dqs_scalar, skl_dqs_n_scalar}, {skl_dqs_avx2, skl_dqs_n_avx2}, {skl_dqs_avx512, skl_dqs_n_avx512}},
+    [K_LBS] = {{skl_lbs_scalar, skl_lbs_n_scalar},
+               {X86(skl_lbs_avx2), X86(skl_lbs_n_avx2)},
+               {X86(skl_lbs_avx512), X86(skl_lbs_n_avx512)},
+               {ARM(skl_lbs_neon), ARM(skl_lbs_n_neon)}},
+    [K_DQS] = {{skl_dqs_scalar, skl_dqs_n_scalar},
+               {X86(skl_dqs_avx2), X86(skl_dqs_n_avx2)},
+               {X86(skl_dqs_avx512), X86(skl_dqs_n_avx512)},
+               {ARM(skl_dqs_neon), ARM(skl_dqs_n_neon)}},
     [K_DQS_SCALED] = {{skl_dqs_scaled_scalar, skl_dqs_scaled_n_scalar},
-                      {skl_dqs_scaled_avx2, skl_dqs_scaled_n_avx2},
-                      {skl_dqs_scaled_avx512, skl_dqs_scaled_n_avx512}},
+                      {X86(skl_dqs_scaled_avx2), X86(skl_dqs_scaled_n_avx2)},
+                      {X86(skl_dqs_scaled_avx512), X86(skl_dqs_scaled_n_avx512)},
+                      {NULL, NULL}},
     /* COR and BLEND's mixed kernel read the pair tables: only with bind->pairs */
-    [K_COR] = {{skl_cor_scalar, skl_cor_n_scalar}, {skl_cor_avx2, skl_cor_n_avx2}, {skl_cor_avx512, skl_cor_n_avx512}},
-    [K_BLEND] = {{NULL, NULL}, {skl_blend_avx2, skl_blend_n_avx2}, {skl_blend_avx512, skl_blend_n_avx512}},
+    [K_COR] = {{skl_cor_scalar, skl_cor_n_scalar},
+               {X86(skl_cor_avx2), X86(skl_cor_n_avx2)},
+               {X86(skl_cor_avx512), X86(skl_cor_n_avx512)},
+               {NULL, NULL}},
+    [K_BLEND] = {{NULL, NULL},
+                 {X86(skl_blend_avx2), X86(skl_blend_n_avx2)},
+                 {X86(skl_blend_avx512), X86(skl_blend_n_avx512)},
+                 {NULL, NULL}},
 };
+
+static int has(int kind, uint32_t level, int nrm) { return kernels[kind][level][nrm] != NULL; }
 
 static skl_kernel_fn pick(int kind, uint32_t level, int nrm)
 {
-    const skl_kernel_fn fn = kernels[kind][level][nrm];
-    return fn ? fn : kernels[kind][SKL_SIMD_SCALAR][nrm];
+    return has(kind, level, nrm) ? kernels[kind][level][nrm] : kernels[kind][SKL_SIMD_SCALAR][nrm];
+}
+
+/* Is fn a portable kernel (which follows either sign rule itself)? */
+static int is_scalar(skl_kernel_fn fn, int nrm)
+{
+    for (int k = 0; k < K_COUNT; k++)
+        if (fn == kernels[k][SKL_SIMD_SCALAR][nrm]) return 1;
+    return 0;
 }
 
 /* DQS's tables beyond skl_pose_dqs (the pair tables of the SIMD kernels, the per-bone scaled rows of AVX-512) and
@@ -201,29 +238,30 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
                        0,
                        0};
     skl_kernel_fn fn;
-    int fn_scalar = level == SKL_SIMD_SCALAR;
     if (method == SKL_METHOD_LBS) {
         fn = pick(K_LBS, level, nrm);
     } else if (method == SKL_METHOD_DQS) {
         fn = dqs_kernel(ctx, bind, level, nrm, scaled);
     } else if (method == SKL_METHOD_COR) {
         /* LBS(c) from the matrices, R(q) from the rotations; the SIMD kernels read both from the COR pair table */
-        if (level > SKL_SIMD_SCALAR && bind->pairs) skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
-        else fn_scalar = 1;
-        fn = pick(K_COR, fn_scalar ? SKL_SIMD_SCALAR : level, nrm);
+        const int simd = has(K_COR, level, nrm) && level > SKL_SIMD_SCALAR && bind->pairs;
+        if (simd) skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
+        fn = pick(K_COR, simd ? level : SKL_SIMD_SCALAR, nrm);
     } else {
         s.fast.lbs = pick(K_LBS, level, nrm);
         s.fast.dqs = dqs_kernel(ctx, bind, level, nrm, scaled);
         fn = skl_blend_chunks;
-        if (level > SKL_SIMD_SCALAR && bind->pairs && !scaled) {
+        if (has(K_BLEND, level, nrm) && bind->pairs && !scaled) {
             /* one pass blends both (its table after DQS's); pure chunks run the level's LBS and DQS kernels */
             skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
             fn = pick(K_BLEND, level, nrm);
         }
-#endif
     }
-    if (method != SKL_METHOD_LBS && bind->dq_sign == SKL_DQ_SIGN_BLENDER)
+    if (method != SKL_METHOD_LBS && bind->dq_sign == SKL_DQ_SIGN_BLENDER) {
+        const int fn_scalar = method == SKL_METHOD_BLEND && fn == skl_blend_chunks ? is_scalar(s.fast.dqs, nrm)
+                                                                                     : is_scalar(fn, nrm);
         fn = blender_signs(ctx, bind, method, scaled, nrm, &s, fn, fn_scalar);
+    }
     skl_pool_run(&ctx->pool, fn, &s.fast.base, bind->n_chunks);
     return SKL_OK;
 }

@@ -209,6 +209,12 @@ void skl_blend_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_avx512(const skl_kernel_args *a, size_t c0, size_t c1);
 
+/* kernels_neon.c (arm64 only): LBS and DQS on blocks; chunks without blocks go to the scalar kernels */
+void skl_lbs_neon(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_lbs_n_neon(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_neon(const skl_kernel_args *a, size_t c0, size_t c1);
+void skl_dqs_n_neon(const skl_kernel_args *a, size_t c0, size_t c1);
+
 /* blend.c: SKL_METHOD_BLEND's bind options (validated before anything is allocated) and their layout. */
 int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices);
 int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o);

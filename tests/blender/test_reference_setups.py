@@ -4,10 +4,10 @@ Must match (LBS 1e-5, DQS 1e-4 of the rest diagonal): an animated armature objec
 the armature in Rest Position, and a bone constraint (Damped Track to an animated empty) for LBS.
 The Damped Track turns one bone far from its neighbours, so a vertex's bone quaternions can be more than 90 degrees
 apart. There the two DQS sign rules part: Blender picks each quaternion's sign against the running sum in
-vertex-group order (so its result depends on that order), Skinlab against the vertex's strongest influence (issue 2:
-order independent). The DQS test checks both rules with a reference written here: Blender's rule must give Blender's
-result, Skinlab must give the strongest-influence rule's result, and Skinlab must match Blender wherever the rules
-pick the same signs.
+vertex-group order (so its result depends on that order), the strongest-influence rule (ABI 2's, now
+SKL_DQ_SIGN_STRONGEST) against the vertex's strongest influence. Skinlab takes Blender's rule by default (ABI 3).
+The DQS test checks both rules with a reference written here: Blender's rule must give Blender's result, the rules
+must part somewhere on this set-up, and Skinlab must match Blender on every vertex.
 Refuse or match (skinlab.add may raise SkinlabError, but must not deform wrongly): the Armature modifier's vertex
 group mask, the inverted mask, bone envelopes for vertices in no group.
 """
@@ -69,7 +69,7 @@ class SetupReference(unittest.TestCase):
         blender = ref.armature_frames(obj, frames, ('DQS',))['DQS']
         skinlab.add(obj, method='DQS', armature=arm)
         try:
-            worst = {"blender rule vs Blender": 0.0, "Skinlab vs strongest rule": 0.0,
+            worst = {"blender rule vs Blender": 0.0, "Skinlab vs Blender": 0.0,
                      "Skinlab vs Blender, same signs": 0.0}
             parted = 0
             for f, theirs in zip(frames, blender):
@@ -80,8 +80,7 @@ class SetupReference(unittest.TestCase):
                     j = 3 * i
                     d = lambda a, b: sum((a[j + k] - b[j + k]) ** 2 for k in range(3)) ** 0.5 / diag
                     worst["blender rule vs Blender"] = max(worst["blender rule vs Blender"], d(by_sum, theirs))
-                    worst["Skinlab vs strongest rule"] = max(worst["Skinlab vs strongest rule"],
-                                                             d(ours, by_strongest))
+                    worst["Skinlab vs Blender"] = max(worst["Skinlab vs Blender"], d(ours, theirs))
                     if same[i]:
                         worst["Skinlab vs Blender, same signs"] = max(worst["Skinlab vs Blender, same signs"],
                                                                       d(ours, theirs))
@@ -94,7 +93,7 @@ class SetupReference(unittest.TestCase):
         # The set-up must exercise the case, or the test could not tell the rules apart.
         self.assertGreater(parted, 0)
         self.assertLessEqual(worst["blender rule vs Blender"], 1e-5)
-        self.assertLessEqual(worst["Skinlab vs strongest rule"], ref.TOL['DQS'])
+        self.assertLessEqual(worst["Skinlab vs Blender"], ref.TOL['DQS'])
         self.assertLessEqual(worst["Skinlab vs Blender, same signs"], ref.TOL['DQS'])
 
 

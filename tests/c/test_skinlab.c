@@ -448,14 +448,22 @@ static void test_default_threads_and_simd_report(void)
     skl_context *ctx = new_ctx(0, 0);
     CHECK(skl_context_threads(ctx) >= 1);
     uint32_t s = skl_context_simd(ctx);
+#if defined(__aarch64__)
+    CHECK(s == SKL_SIMD_NEON || s == SKL_SIMD_SCALAR); /* every arm64 CPU has NEON; scalar by SKINLAB_SIMD */
+#else
     CHECK(s == SKL_SIMD_SCALAR || s == SKL_SIMD_AVX2 || s == SKL_SIMD_AVX512);
+#endif
     skl_context_destroy(ctx);
     ctx = new_ctx(1, SKL_CONTEXT_FORCE_SCALAR);
     CHECK(skl_context_simd(ctx) == SKL_SIMD_SCALAR);
     skl_context_destroy(ctx);
-    /* forcing AVX2 never reports more than AVX2, and never less than the default offers */
+    /* forcing AVX2 never reports more than AVX2, and never less than the default offers (on arm64: NEON) */
     ctx = new_ctx(1, SKL_CONTEXT_FORCE_AVX2);
+#if defined(__aarch64__)
+    CHECK(skl_context_simd(ctx) == s);
+#else
     CHECK(skl_context_simd(ctx) == (s == SKL_SIMD_SCALAR ? SKL_SIMD_SCALAR : SKL_SIMD_AVX2));
+#endif
     skl_context_destroy(ctx);
     skl_context *bad = NULL;
     CHECK_RC(skl_context_create(1, 4u, &bad), SKL_ERR_OPTIONS);
@@ -581,7 +589,7 @@ static void test_scalar_and_simd_agree(void)
     skl_context *cs = new_ctx(2, SKL_CONTEXT_FORCE_SCALAR), *cv = new_ctx(2, 0);
     const uint32_t lv = skl_context_simd(cv);
     printf("     (default context SIMD level: %s)\n",
-           lv == SKL_SIMD_AVX512 ? "AVX-512" : lv == SKL_SIMD_AVX2 ? "AVX2" : "scalar");
+           lv == SKL_SIMD_AVX512 ? "AVX-512" : lv == SKL_SIMD_AVX2 ? "AVX2" : lv == SKL_SIMD_NEON ? "NEON" : "scalar");
     float mats[40 * 12];
     random_rigid(mats, 40, 3.0f);
     /* some non-rigid ones for LBS */
@@ -969,7 +977,8 @@ static void ref_dqs_vertex_rule(double out[3], const ref_bone *bones, const uint
         double dot = bo->q[0] * q0[0] + bo->q[1] * q0[1] + bo->q[2] * q0[2] + bo->q[3] * q0[3];
         if (rule == REF_BLENDER && j > 0 && margin) {
             const double l = sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2] + b0[3] * b0[3]);
-            *margin = fmin(*margin, fabs(dot) / l);
+            const double mg = fabs(dot) / l;
+            if (mg < *margin) *margin = mg;
         }
         double ww = (dot < 0 ? -1 : 1) * w[j] / sum;
         for (int k = 0; k < 4; k++) b0[k] += ww * bo->q[k], be[k] += ww * (bo->dual[k] + 0.5 * ext[k]);
@@ -1130,9 +1139,9 @@ static void test_dq_sign_rules(void)
         ref_dqs_vertex_rule(ref[REF_BLENDER] + 3 * v, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
         ref_dqs_vertex_rule(ref[REF_STRONGEST] + 3 * v, rb, bi, w, cnt, m.pos + 3 * v, REF_STRONGEST, NULL);
         if (margin < 1e-3) skipped++;
-        double d = 0;
-        for (int e = 0; e < 3; e++) d = fmax(d, fabs(ref[0][3 * v + (size_t)e] - ref[1][3 * v + (size_t)e]));
-        parting += d > 0.05;
+        const double *r0 = ref[0] + 3 * v, *r1 = ref[1] + 3 * v;
+        const double dx = fabs(r0[0] - r1[0]), dy = fabs(r0[1] - r1[1]), dz = fabs(r0[2] - r1[2]);
+        if (dx > 0.05 || dy > 0.05 || dz > 0.05) parting++;
     }
     CHECK(parting > n / 20); /* the rules really part here */
     CHECK(skipped < n / 50);
@@ -1161,7 +1170,10 @@ static void test_dq_sign_rules(void)
                 double tmp[3];
                 ref_dqs_vertex_rule(tmp, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
                 if (r == REF_BLENDER && margin < 1e-3) continue;
-                for (int q = 0; q < 3; q++) e = fmax(e, fabs(p1[3 * v + (size_t)q] - ref[r][3 * v + (size_t)q]));
+                for (int q = 0; q < 3; q++) {
+                    const double dq = fabs((double)p1[3 * v + (size_t)q] - ref[r][3 * v + (size_t)q]);
+                    if (dq > e) e = dq;
+                }
             }
             if (e >= 1e-5) fprintf(stderr, "  level %d rule %d: %.3g from the reference\n", lv, r, e);
             CHECK(e < 1e-5);
@@ -1170,7 +1182,10 @@ static void test_dq_sign_rules(void)
                 /* BLEND at factor 1 is DQS, by the same rule */
                 CHECK_RC(skl_deform(c2, bf, SKL_METHOD_BLEND, M, nb, p2, n2, n), SKL_OK);
                 double d = 0;
-                for (size_t i = 0; i < 3 * n; i++) d = fmax(d, fabs(p1[i] - p2[i]));
+                for (size_t i = 0; i < 3 * n; i++) {
+                    const double di = fabs((double)p1[i] - (double)p2[i]);
+                    if (di > d) d = di;
+                }
                 CHECK(d < 1e-5);
             }
         }
