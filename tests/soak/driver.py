@@ -142,7 +142,8 @@ def run_blender(name, cmd, a, out):
         seeds = [rng.randrange(1, 1 << 30) for _ in range(10 * max(1, a.steps // a.session_steps) + 10)]
     else:
         seeds = list(range(a.seed, a.seed + 10 * max(1, a.steps // a.session_steps) + 10))
-    totals = {"steps": 0, "applied": {}, "not_applicable": {}, "seconds": {}, "refusals": 0, "compared": 0,
+    totals = {"steps": 0, "applied": {}, "not_applicable": {}, "seconds": {}, "variants": {}, "refusals": 0,
+              "compared": 0,
               "compared_skinlab": 0, "skinning_checked": 0, "reported": 0, "sessions": 0, "children": 0}
     failures = []
     version = None
@@ -214,7 +215,7 @@ def run_blender(name, cmd, a, out):
 def _add(totals, stats):
     for key in ("steps", "refusals", "compared", "compared_skinlab", "skinning_checked", "reported"):
         totals[key] += stats.get(key, 0)
-    for key in ("applied", "not_applicable", "seconds"):
+    for key in ("applied", "not_applicable", "seconds", "variants"):
         for op, v in stats.get(key, {}).items():
             totals[key][op] = round(totals[key].get(op, 0) + v, 3)
 
@@ -222,13 +223,14 @@ def _add(totals, stats):
 def report(results, a):
     lines = ["# Soak run", "", "%s steps a Blender asked, %s seeds, sessions of up to %d steps." % (
         a.steps, "fresh" if a.fresh else "fixed (from %d)" % a.seed, a.session_steps), ""]
-    lines.append("| Blender | steps | sessions | operation kinds used | comparisons (Skinlab on) | failures | seconds |")
+    lines.append("| Blender | steps | sessions | operation kinds used (variants) | pair checks (Skinlab on) | "
+                 "failures | seconds |")
     lines.append("|---|---|---|---|---|---|---|")
     for r in results:
         s = r["stats"]
-        lines.append("| %s | %d | %d | %d of %d | %d (%d) | %d | %.0f |" % (
-            r["blender"] or r["name"], s["steps"], s["sessions"], len(s["applied"]), a.op_kinds, s["compared"],
-            s["compared_skinlab"], len(r["failures"]), s["seconds_total"]))
+        lines.append("| %s | %d | %d | %d of %d (%d) | %d (%d) | %d | %.0f |" % (
+            r["blender"] or r["name"], s["steps"], s["sessions"], len(s["applied"]), a.op_kinds,
+            len(s["variants"]), s["compared"], s["compared_skinlab"], len(r["failures"]), s["seconds_total"]))
     for r in results:
         for fl in r["failures"]:
             lines.append("")

@@ -70,7 +70,7 @@ class Session:
         self.blank = os.path.join(ops.world_tmp(), "blank.blend")
         bpy.ops.wm.save_as_mainfile(filepath=self.blank, check_existing=False)
         self.stats = {"steps": 0, "applied": {}, "not_applicable": {}, "seconds": {}, "refusals": 0,
-                      "why_not_applicable": {}}
+                      "why_not_applicable": {}, "variants": {}}
         self.counting = False  # figures count the random sessions' steps, not the shrinker's replays
         self.states = []  # "ok" or "n/a" of each step run, for a caller that wants to know
 
@@ -140,12 +140,15 @@ class Session:
         dt = time.perf_counter() - t0
         self.states.append(state)
         if self.counting:
+            if state == "ok":
+                v = variant(name, params)
+                self.stats["variants"][v] = self.stats["variants"].get(v, 0) + 1
             key = "applied" if state == "ok" else "not_applicable"
             self.stats[key][name] = self.stats[key].get(name, 0) + 1
             self.stats["seconds"][name] = round(self.stats["seconds"].get(name, 0.0) + dt, 3)
             self.stats["steps"] += 1
         self.journal.write(ev="checked", i=i, op=name, state=state, failures=[str(f) for f in failures],
-                           refusals=out.refusals)
+                           refusals=out.refusals, notes=out.notes)
         return failures
 
     # ----------------------------------------------------------------------------------------- random sessions
@@ -263,6 +266,23 @@ class Session:
             case["pair"] = seen[-1][1].pair
         self.journal.write(ev="shrunk", signature=list(sig), steps=len(steps), trials=trials)
         return case
+
+
+VARIANT_KEYS = ("via", "mode", "action", "type", "where", "option", "to", "linked", "redo", "method", "show",
+                "detach")
+
+
+def variant(name, params):
+    """An operation with the parameters that choose what it does (not the values): "edit_mesh:subdivide",
+    "modifier_add:first:SMOOTH", ...; the figures count distinct variants besides operation kinds."""
+    parts = [name]
+    for k in VARIANT_KEYS:
+        if k in params and not (name == "bone_rename" and k == "to") and not (name == "vgroup_rename" and k == "to"):
+            parts.append(str(params[k]))
+    for k in ("loc", "scale", "mute", "frame"):
+        if k in params and name in ("pose_edit", "shapekey_value", "object_transform"):
+            parts.append(k)
+    return ":".join(parts)
 
 
 def blender_version():

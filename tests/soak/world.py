@@ -57,7 +57,7 @@ def claims():
         if w.startswith("-"):
             out.discard(w[1:])
         elif w:
-            out.add(w)
+            out.add(w.lstrip("+"))
     return frozenset(out)
 
 
