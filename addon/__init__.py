@@ -42,8 +42,20 @@ def _load_modules():
     return mods
 
 
+_unsupported = None  # the ui.unsupported module, when this package has no library for this computer
+
+
 def register():
-    global _modules
+    global _modules, _unsupported
+    # No library for this computer: register only the message (which platforms this package carries), so the
+    # artist reads it when enabling the add-on instead of a failure at the first skinning.
+    from .core import native
+    try:
+        native.check_platform()
+    except native.LibraryError as ex:
+        _unsupported = importlib.import_module(".ui.unsupported", __package__)
+        _unsupported.register(str(ex))
+        return
     _modules = _load_modules()
     done = []
     try:
@@ -61,6 +73,11 @@ def register():
 
 
 def unregister():
+    global _unsupported
+    if _unsupported is not None:
+        _unsupported.unregister()
+        _unsupported = None
+        return
     for mod in reversed(_modules):
         mod.unregister()
     _modules.clear()

@@ -9,6 +9,8 @@ library's own message.
 """
 import ctypes
 import os
+import platform as _platform
+import struct
 import sys
 import threading
 from array import array
@@ -23,14 +25,85 @@ SIMD_NAMES = {0: "scalar", 1: "AVX2", 2: "AVX-512"}
 MAX_BONES = 65535
 MAX_INFLUENCES = 64
 
-if sys.platform == "win32":
-    LIBRARY_NAME = "skinlab.dll"
-elif sys.platform == "darwin":
-    LIBRARY_NAME = "libskinlab.dylib"
-else:
-    LIBRARY_NAME = "libskinlab.so"
+# ---- Which build of the library this computer loads -----------------------------------------------------------
+# A package carries one library per platform, in lib/PLATFORM/ next to this file: an extension zip for Blender 4.2+
+# its own platform's, the all-platform zip (the one for Blender 3.4 to 4.1) all six. PLATFORM is Blender's own name
+# for a platform, the one its extension manifests use ("linux-x64", "macos-arm64", ...), formed from sys.platform
+# and platform.machine() as Blender's extension tool forms it.
+LIB_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib")
 
-LIBRARY_PATH = os.path.join(os.path.dirname(os.path.abspath(__file__)), LIBRARY_NAME)
+# Blender's platform name -> (library file, what the user reads). The order is the order of every message.
+PLATFORMS = {
+    "windows-x64": ("skinlab.dll", "Windows (x64)"),
+    "windows-arm64": ("skinlab.dll", "Windows on Arm (arm64)"),
+    "macos-arm64": ("libskinlab.dylib", "macOS on Apple Silicon (arm64)"),
+    "macos-x64": ("libskinlab.dylib", "macOS on Intel (x64)"),
+    "linux-x64": ("libskinlab.so", "Linux (x64)"),
+    "linux-arm64": ("libskinlab.so", "Linux (arm64)"),
+}
+# platform.machine() spellings: Linux and macOS say x86_64, Windows AMD64 (or ARM64), Linux on Arm aarch64.
+_MACHINES = {"x86_64": "x64", "amd64": "x64", "x64": "x64", "aarch64": "arm64", "arm64": "arm64"}
+
+
+def _system(sys_platform):
+    if sys_platform.startswith("linux"):
+        return "linux"
+    return {"win32": "windows", "darwin": "macos"}.get(sys_platform)
+
+
+def platform_tag(sys_platform=None, machine=None, pointer_bits=None):
+    """Blender's name for the platform this Python runs as ("windows-x64", ...), or None where Skinlab has no
+    build: another OS, another CPU, or a 32-bit process (Windows reports the 64-bit CPU to a 32-bit Python)."""
+    sys_platform = sys.platform if sys_platform is None else sys_platform
+    machine = _platform.machine() if machine is None else machine
+    bits = 8 * struct.calcsize("P") if pointer_bits is None else pointer_bits
+    system, cpu = _system(sys_platform), _MACHINES.get((machine or "").lower())
+    if system is None or cpu is None or bits != 64:
+        return None
+    return system + "-" + cpu
+
+
+def describe(sys_platform=None, machine=None, pointer_bits=None):
+    """This computer in words, for messages: "Linux (x64)", or what Python says of one Skinlab has no build for."""
+    tag = platform_tag(sys_platform, machine, pointer_bits)
+    if tag is not None:
+        return PLATFORMS[tag][1]
+    sys_platform = sys.platform if sys_platform is None else sys_platform
+    machine = _platform.machine() if machine is None else machine
+    bits = 8 * struct.calcsize("P") if pointer_bits is None else pointer_bits
+    system = {"win32": "Windows", "darwin": "macOS"}.get(sys_platform, sys_platform.capitalize())
+    return "%s (%s, %d-bit)" % (system, machine or "unknown CPU", bits)
+
+
+def library_path(tag, lib_dir=None):
+    """Where a package keeps the library of platform tag (in lib_dir, by default LIB_DIR)."""
+    return os.path.join(LIB_DIR if lib_dir is None else lib_dir, tag, PLATFORMS[tag][0])
+
+
+def carried(lib_dir=None):
+    """The platforms whose library this package holds, in PLATFORMS order."""
+    return [t for t in PLATFORMS if os.path.isfile(library_path(t, lib_dir))]
+
+
+def choose(sys_platform=None, machine=None, pointer_bits=None, lib_dir=None):
+    """(path, None) of the library this computer loads, or (None, message) saying plainly why there is none:
+    which platforms the package carries, and what to install instead."""
+    tag = platform_tag(sys_platform, machine, pointer_bits)
+    have = carried(lib_dir)
+    if tag in have:
+        return library_path(tag, lib_dir), None
+    here = describe(sys_platform, machine, pointer_bits)
+    if not have:
+        expected = library_path(tag, lib_dir) if tag else (LIB_DIR if lib_dir is None else lib_dir)
+        return None, ("Skinlab's C library is missing (%s). The packages Skinlab publishes carry it; in a source "
+                      "checkout, ./build.sh builds it." % expected)
+    names = ", ".join(PLATFORMS[t][1] for t in have)
+    if tag is None:
+        return None, ("Skinlab cannot run on this computer, %s. This package carries its C library for %s; Skinlab "
+                      "runs on 64-bit Windows, macOS and Linux with x64 or arm64 CPUs." % (here, names))
+    return None, ("Skinlab cannot run on this computer, %s: this package carries its C library for %s only. "
+                  "Install the Skinlab package for %s (its file name ends in -%s.zip), or the one for all "
+                  "platforms." % (here, names, here, tag.replace("-", "_")))
 
 
 class SkinlabError(Exception):
@@ -89,16 +162,25 @@ _SIGNATURES = {
 _lib = None
 
 
+def check_platform():
+    """Raise LibraryError, saying which platforms this package carries, when it has no library for this computer.
+    The add-on calls it when it is enabled, so the message comes at once instead of at the first deform."""
+    path, problem = choose()
+    if problem:
+        raise LibraryError(problem)
+    return path
+
+
 def load(path=None):
-    """Load the library (next to this file unless path is given), check its ABI and return the ctypes handle.
+    """Load the library (this computer's build in lib/, or path), check its ABI and return the ctypes handle.
 
     The default library is loaded once and kept. Raises LibraryError naming the file on any failure."""
     global _lib
     if path is None and _lib is not None:
         return _lib
-    where = os.path.abspath(path or LIBRARY_PATH)
+    where = os.path.abspath(path or check_platform())
     if not os.path.isfile(where):
-        raise LibraryError("Skinlab library not found: %s (build it with ./build.sh)" % where)
+        raise LibraryError("Skinlab library not found: %s" % where)
     try:
         lib = ctypes.CDLL(where)
     except OSError as ex:

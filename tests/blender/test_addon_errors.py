@@ -1,5 +1,6 @@
 """Bad input gets a clear SkinlabError or status / report, never a crash, and loses nothing."""
 import os
+import re
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -52,21 +53,22 @@ class ErrorTest(unittest.TestCase):
         self.assertLessEqual(err, rig.TOL[method], "%s: %.3g off Blender's" % (what, err))
 
     def test_missing_library_is_reported(self):
-        # The real condition, not a stand-in: the binding pointed at a library file that is not there.
+        # The real condition, not a stand-in: the binding pointed at a library folder with nothing in it.
         native = skinlab.core.native
-        saved = native.LIBRARY_PATH, native._lib, native._context
-        missing = os.path.join(common.SCRATCH, "nowhere", "libskinlab.so")
-        native.LIBRARY_PATH, native._lib, native._context = missing, None, None
+        saved = native.LIB_DIR, native._lib, native._context
+        nowhere = os.path.join(common.SCRATCH, "nowhere")
+        missing = native.library_path(native.platform_tag(), nowhere)
+        native.LIB_DIR, native._lib, native._context = nowhere, None, None
         try:
-            with self.assertRaisesRegex(SkinlabError, "not found: %s" % missing):
+            with self.assertRaisesRegex(SkinlabError, r"C library is missing \(%s\)" % re.escape(missing)):
                 skinlab.add(self.obj)
             self.assertUntouched()
             bpy.context.view_layer.objects.active = self.obj
-            with self.assertRaisesRegex(RuntimeError, missing):  # the operator's ERROR report names the file
+            with self.assertRaisesRegex(RuntimeError, re.escape(missing)):  # the operator's report names the file
                 bpy.ops.skinlab.add()
             self.assertUntouched()
         finally:
-            native.LIBRARY_PATH, native._lib, native._context = saved
+            native.LIB_DIR, native._lib, native._context = saved
 
     def test_no_vertex_groups(self):
         self.obj.vertex_groups.clear()

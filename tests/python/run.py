@@ -68,7 +68,10 @@ class BindingTest(unittest.TestCase):
 
     def test_abi_version_matches(self):
         self.assertEqual(native.abi_version(), native.ABI_VERSION)
-        self.assertTrue(os.path.samefile(os.path.dirname(native.LIBRARY_PATH), CORE))
+        # the built add-on's own copy, this machine's build in core/lib/PLATFORM/
+        self.assertTrue(os.path.samefile(native.check_platform(),
+                                         os.path.join(CORE, "lib", native.platform_tag(), native.PLATFORMS[
+                                             native.platform_tag()][0])))
 
     def test_every_function_declared(self):
         lib = native.load()
@@ -285,14 +288,18 @@ class LibraryLoadTest(unittest.TestCase):
         shutil.rmtree(self.tmp, ignore_errors=True)
 
     def _fresh(self):
-        return load_native(self.tmp, "skinlab_native_%d" % id(self))
+        mod = load_native(self.tmp, "skinlab_native_%d" % id(self))
+        # where this copy looks for this computer's library: lib/PLATFORM/ beside it
+        self.lib = mod.library_path(mod.platform_tag())
+        os.makedirs(os.path.dirname(self.lib), exist_ok=True)
+        return mod
 
     def test_missing_library_names_the_file(self):
         mod = self._fresh()  # importing never loads the library
         with self.assertRaises(mod.LibraryError) as cm:
             mod.abi_version()
-        self.assertIn(os.path.join(self.tmp, mod.LIBRARY_NAME), str(cm.exception))
-        self.assertIn("not found", str(cm.exception))
+        self.assertIn(self.lib, str(cm.exception))
+        self.assertIn("C library is missing", str(cm.exception))
         self.assertTrue(issubclass(mod.LibraryError, mod.SkinlabError))
 
     def _build(self, source):
@@ -305,7 +312,7 @@ class LibraryLoadTest(unittest.TestCase):
         src = os.path.join(self.tmp, "stale.c")
         with open(src, "w") as f:
             f.write(source)
-        subprocess.check_call([cc, "-shared", "-fPIC", "-o", os.path.join(self.tmp, "libskinlab.so"), src])
+        subprocess.check_call([cc, "-shared", "-fPIC", "-o", self.lib, src])
 
     def test_wrong_abi_names_the_file(self):
         # Every symbol the binding declares, but an ABI version from the future.
@@ -315,7 +322,7 @@ class LibraryLoadTest(unittest.TestCase):
         with self.assertRaises(mod.LibraryError) as cm:
             mod.load()
         msg = str(cm.exception)
-        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), msg)
+        self.assertIn(self.lib, msg)
         self.assertIn("ABI version %d" % (mod.ABI_VERSION + 1), msg)
 
     def test_missing_symbol_names_the_file(self):
@@ -323,16 +330,16 @@ class LibraryLoadTest(unittest.TestCase):
         self._build("unsigned skl_abi_version(void) { return %d; }\n" % mod.ABI_VERSION)
         with self.assertRaises(mod.LibraryError) as cm:
             mod.load()
-        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), str(cm.exception))
+        self.assertIn(self.lib, str(cm.exception))
         self.assertIn("stale", str(cm.exception))
 
     def test_not_a_library_names_the_file(self):
         mod = self._fresh()
-        with open(os.path.join(self.tmp, "libskinlab.so"), "w") as f:
+        with open(self.lib, "w") as f:
             f.write("not an ELF file\n")
         with self.assertRaises(mod.LibraryError) as cm:
             mod.load()
-        self.assertIn(os.path.join(self.tmp, "libskinlab.so"), str(cm.exception))
+        self.assertIn(self.lib, str(cm.exception))
 
 
 def main():
