@@ -5,13 +5,16 @@
 #   BLENDER=/path/blender tools/demo.sh
 #
 # On a fresh Debian 12 it first installs what it needs when missing (root only): Blender, numpy for Blender 3.4's
-# glTF importer, and Mesa's EGL/GL for headless rendering. Renders (Workbench, small, about a minute on 2 cores):
-#   arm-twist-sweep/, arm-bend-sweep/   the procedural arm twisting 0..180 and bending 0..120: LBS | DQS | heat map
-#   arm-twist-turntable/                the twisted arm, camera orbiting 360: LBS | DQS | Blender's own DQS
-#   arm-closeup-*/                      the elbow close up at 120 degrees of bend and 180 of twist
-#   cesiumman-turntable/, cesiumman-elbow-*/   CesiumMan (data/gltf, CC-BY 4.0) mid-stride, and its elbow
-#   pinocchio-elbow-twist180/           CesiumMan as rigged by Pinocchio (data/pinocchio), through Skinlab's importer
-# Each folder holds frames/, tiles/, contact_sheet.png and a video (.mp4) where it has more than one frame.
+# glTF importer, and Mesa's EGL/GL for headless rendering. Renders with Workbench at review size
+# (SKINLAB_DEMO_PREVIEW=1: small and fast), by tools/turntable.py and the add-on's comparison renderer:
+#   cesiumman-turntable/   CesiumMan (data/gltf, CC-BY 4.0) mid-stride, a 5 s orbit at 24 fps: Skinlab LBS | DQS |
+#                          Blender's Preserve Volume | heat
+#   cesiumman-clip/        its walk clip side by side
+#   arm-twist-sweep/, arm-bend-sweep/   the procedural arm twisting 0..180 and bending 0..120 (LBS | DQS | CoR | heat)
+#   arm-closeup-*/, cesiumman-elbow-*/, pinocchio-elbow-twist180/   joint close-ups (into the bend, along the
+#                          twist) with where the joint is and its cross-section; the last is CesiumMan as rigged by
+#                          Pinocchio (data/pinocchio), through Skinlab's importer
+# Each folder holds frames/, contact_sheet.png, info.json and a video (.mp4) where it has more than one frame.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${SKINLAB_DEMO_OUT:-$REPO/out}"
@@ -43,7 +46,7 @@ if command -v dpkg-query >/dev/null 2>&1; then
 fi
 command -v "$BLENDER" >/dev/null 2>&1 || { echo "demo: no Blender ($BLENDER) found" >&2; exit 1; }
 [ -f "$REPO/build/skinlab/__init__.py" ] ||
-  echo "demo: build/skinlab is missing (./build.sh): the LBS/DQS columns fall back to Blender's Armature modifier"
+  { echo "demo: build/skinlab is missing: run ./build.sh demo (it builds first)" >&2; exit 1; }
 
 mkdir -p "$OUT"
 LOG="$OUT/demo.log"
@@ -61,35 +64,39 @@ render() {
     echo "demo: $name failed (whole log: $LOG)" >&2
     exit 1
   fi
-  grep -E '^(frame [0-9]+/|note:|turntable done)' "$LOG" | tail -n 1 | sed 's/^/  /'
+  grep -E '^(comparison: frame [0-9]+/|note:|turntable done)' "$LOG" | tail -n 1 | sed 's/^/  /'
 }
 
 CESIUM="$REPO/data/gltf/CesiumMan.glb"
-render arm-twist-sweep       --input arm --sweep twist --twist 180 --orbit-frames 24 --methods lbs,dqs,heat --resolution 240x160
-render arm-bend-sweep        --input arm --sweep bend --bend 120 --orbit-frames 24 --methods lbs,dqs,heat --resolution 240x160
-render arm-twist-turntable   --input arm --twist 180 --orbit-frames 24 --methods lbs,dqs,armature --resolution 240x160
-render arm-closeup-bend120   --input arm --bend 120 --closeup auto --methods lbs,dqs,heat --resolution 320x240
-render arm-closeup-twist180  --input arm --twist 180 --closeup auto --methods lbs,dqs,heat --resolution 320x240
-render cesiumman-turntable   --input "$CESIUM" --frame 17 --orbit-frames 24 --methods lbs,dqs,heat --resolution 160x240
-render cesiumman-elbow-bend120  --input "$CESIUM" --bend 120 --closeup auto --methods lbs,dqs,heat --resolution 240x240
-render cesiumman-elbow-twist180 --input "$CESIUM" --twist 180 --closeup auto --azimuth 0 --methods lbs,dqs,heat --resolution 240x240
+# Review size by default (frames at least 1280 pixels wide, sheets that fit 1920x1080); SKINLAB_DEMO_PREVIEW=1 renders
+# the same jobs small and fast.
+PREVIEW=()
+[ "${SKINLAB_DEMO_PREVIEW:-0}" = 1 ] && PREVIEW=(--preview)
+render cesiumman-turntable   --input "$CESIUM" --frame 17 --methods lbs,dqs,armature,heat "${PREVIEW[@]}"
+render cesiumman-clip        --input "$CESIUM" --clip --methods lbs,dqs,heat "${PREVIEW[@]}"
+render arm-twist-sweep       --input arm --sweep twist --twist 180 --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
+render arm-bend-sweep        --input arm --sweep bend --bend 120 --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
+render arm-closeup-bend120   --input arm --bend 120 --closeup auto --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
+render arm-closeup-twist180  --input arm --twist 180 --closeup auto --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
+render cesiumman-elbow-bend120  --input "$CESIUM" --bend 120 --closeup auto --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
+render cesiumman-elbow-twist180 --input "$CESIUM" --twist 180 --closeup auto --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
 # The same character rigged automatically by Pinocchio (data/pinocchio), read by Skinlab's importer.
 PINO="$REPO/data/pinocchio/cesiumman/cesiumman_pinocchio_frame.obj"
-if [ -f "$REPO/build/skinlab/io_pinocchio.py" ]; then
-  render pinocchio-elbow-twist180 --input "$PINO" --twist 180 --closeup auto --methods lbs,dqs,heat --resolution 240x240
-fi
+render pinocchio-elbow-twist180 --input "$PINO" --twist 180 --closeup auto --methods lbs,dqs,cor,heat "${PREVIEW[@]}"
 
 # The character is other people's work: its license travels with the renders.
 for f in "$OUT"/*/ATTRIBUTION.md; do cat "$f"; echo; done | awk 'BEGIN { RS = ""; ORS = "\n\n" } !seen[$0]++' >"$OUT/ATTRIBUTION.md"
 {
-  echo "Skinlab demo: LBS against DQS. Made by tools/demo.sh on $(date -u '+%Y-%m-%d %H:%M UTC')" \
+  echo "Skinlab demo: skinning methods side by side. Made by tools/demo.sh on $(date -u '+%Y-%m-%d %H:%M UTC')" \
     "with $("$BLENDER" --version 2>/dev/null | head -n 1)."
-  echo "Columns: left LBS, then DQS, then a heat map (the DQS result coloured by its distance to LBS: blue 0, red the largest)"
-  echo "or Blender's own Preserve Volume (arm-twist-turntable). The character's license: ATTRIBUTION.md."
+  echo "Each folder: frames/ (PNG), contact_sheet.png, a video where there is more than one frame, info.json."
+  echo "Every tile is labelled in its header band; the heat column is the DQS result coloured by its distance to LBS,"
+  echo "at one scale for the whole folder (5% of the character's height, in the legend under the tiles)."
+  echo "The character's license: ATTRIBUTION.md."
   echo
   for d in "$OUT"/*/; do
     n=$(basename "$d")
-    echo "$n: $(sed -n 's/^columns //p' "$d/info.txt"); pose $(sed -n 's/^pose //p' "$d/info.txt")"
+    echo "$n: $(cat "$d/info.txt")"
   done
 } >"$OUT/README.txt"
 
@@ -97,6 +104,5 @@ echo
 echo "demo: done in $(( $(date +%s) - T0 )) s; the comparison is in $OUT:"
 for d in "$OUT"/*/; do
   for f in "$d"contact_sheet.png "$d"*.mp4; do [ -f "$f" ] && echo "  $f"; done
-  [ -f "$d/frames/frame_0001.png" ] && [ ! -f "$d/frames/frame_0002.png" ] && echo "  $d"frames/frame_0001.png
 done
 echo "  $OUT/README.txt (what each folder shows), $OUT/ATTRIBUTION.md (CesiumMan's license), $LOG"

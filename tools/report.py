@@ -13,6 +13,7 @@ Every number in the markdown comes from this run; the file says which machine an
 """
 import argparse
 import datetime
+import importlib
 import os
 import platform
 import shutil
@@ -125,6 +126,13 @@ def arm_section(backend):
     v0 = measure.signed_volume(rest, tris)
     ring = [i for i in range(len(rest) // 3)
             if abs(rest[3 * i]) <= arm_mod.BLEND and -arm_mod.UPPER < rest[3 * i] < arm_mod.FORE]
+    joint_verts = [i for i in range(len(rest) // 3) if abs(rest[3 * i]) <= 2.0 * arm_mod.BLEND]
+    rest_bones = (((-arm_mod.UPPER, 0.0, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (arm_mod.FORE, 0.0, 0.0)))
+
+    def posed_bones():
+        to_mesh = ob.matrix_world.inverted() @ rig.matrix_world
+        pb = rig.pose.bones[arm_mod.BONE_FORE]
+        return (rest_bones[0], (tuple(to_mesh @ pb.head), tuple(to_mesh @ pb.tail)))
     d = Deformer(ob, rig, backend)
     sweeps = []
     # Blender's reference first (Skinlab turns the Armature modifier off once it stands in).
@@ -144,11 +152,15 @@ def arm_section(backend):
             r['ratio_' + m] = measure.radius_ratio(rest, use[m], ring, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
             r['vsbl_' + m] = max(measure.distances(use[m], bl[m])) if sk['LBS'] is not None else None
         r['lbs_dqs'] = max(measure.distances(use['LBS'], use['DQS']))
+        bones = posed_bones()
+        for m in ('LBS', 'DQS'):
+            r['bulge_' + m] = measure.bulge(rest, use[m], joint_verts, rest_bones, bones)
         for m in EXTRA:
             pos = d.skinlab(m)[0] if d.sk is not None else None
             r['vol_' + m] = measure.signed_volume(pos, tris) / v0 - 1.0 if pos is not None else None
             r['ratio_' + m] = (measure.radius_ratio(rest, pos, ring, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
                                if pos is not None else None)
+            r['bulge_' + m] = measure.bulge(rest, pos, joint_verts, rest_bones, bones) if pos is not None else None
         rows.append(r)
     src = 'Skinlab' if d.sk is not None else 'Blender\'s Armature modifier (Skinlab not loaded)'
     out = ['## The procedural arm', '',
@@ -161,6 +173,10 @@ def arm_section(backend):
            'Positions from %s. Radius ratio: over the %d vertices of the blend region, the smallest distance to '
            'the bone axis, posed over rest (1 = the arm keeps its thickness, 0 = it collapses onto the axis). '
            'Volume: signed tetrahedron sum, against the rest pose.' % (src, len(ring)), '']
+    out += ['Bulge: over the %d vertices within %.1f of the elbow, the largest growth of a vertex\'s distance to the '
+            'skeleton (the two bones as segments, posed against rest): how far the skin swells beyond its rest '
+            'surface; negative where every vertex moved inward. Measured at every pose, shown for the bend, '
+            'where DQS bulges and CoR is meant not to.' % (len(joint_verts), 2.0 * arm_mod.BLEND), '']
     for kind, title in (('twist', 'Forearm twist (about the bone axis)'), ('bend', 'Elbow bend')):
         twist = kind == 'twist'
         out += ['### %s' % title, '']
@@ -168,18 +184,21 @@ def arm_section(backend):
             out += ['(No radius ratio here: a bend has no single axis to measure the radius against.)', '']
         out += ['| angle |' + (' LBS radius ratio | DQS radius ratio | BLEND radius ratio | COR radius ratio |'
                                if twist else '') +
-                ' LBS volume | DQS volume | BLEND volume | COR volume | largest LBS-DQS distance | '
-                'Skinlab vs Blender, LBS / DQS |',
-                '|---:|' + ('---:|---:|---:|---:|' if twist else '') + '---:|---:|---:|---:|---:|---:|']
+                ' LBS volume | DQS volume | BLEND volume | COR volume |' +
+                ('' if twist else ' LBS bulge | DQS bulge | BLEND bulge | COR bulge |') +
+                ' largest LBS-DQS distance | Skinlab vs Blender, LBS / DQS |',
+                '|---:|' + '---:|' * (4 + 4 + 2) ]
         for r in rows:
             if r['kind'] != kind:
                 continue
             agree = ('%.1e / %.1e' % (r['vsbl_LBS'], r['vsbl_DQS'])) if r['vsbl_LBS'] is not None else 'n/a'
             ratios = ('%.3f | %.3f | %s | %s | ' % (r['ratio_LBS'], r['ratio_DQS'], opt(r['ratio_BLEND'], '%.3f'),
                                                      opt(r['ratio_COR'], '%.3f')) if twist else '')
-            out.append('| %d | %s%s | %s | %s | %s | %.4f | %s |' % (
+            bulges = '' if twist else ' %+.4f | %+.4f | %s | %s |' % (
+                r['bulge_LBS'], r['bulge_DQS'], opt(r['bulge_BLEND'], '%+.4f'), opt(r['bulge_COR'], '%+.4f'))
+            out.append('| %d | %s%s | %s | %s | %s |%s %.4f | %s |' % (
                 r['angle'], ratios, pct(r['vol_LBS']), pct(r['vol_DQS']), opt(r['vol_BLEND']), opt(r['vol_COR']),
-                r['lbs_dqs'], agree))
+                bulges, r['lbs_dqs'], agree))
         out.append('')
     t180 = next(r for r in rows if r['kind'] == 'twist' and r['angle'] == 180)
     b120 = next(r for r in rows if r['kind'] == 'bend' and r['angle'] == 120)
@@ -187,15 +206,14 @@ def arm_section(backend):
     return out, facts
 
 
-def character_section(path, backend, n_frames):
+def character_section(path, backend, n_frames, compare):
     meshes, rig = load.load(path)
     name = os.path.basename(path)
     scene = bpy.context.scene
     act = rig.animation_data.action if rig.animation_data else None
     if act is None and bpy.data.actions:
         act = bpy.data.actions[0]
-        from comparison import compat
-        compat.assign_action(rig, act)
+        compare.compat.assign_action(rig, act)
     f0, f1 = (int(act.frame_range[0]), int(act.frame_range[1])) if act else (scene.frame_current, scene.frame_current)
     frames = sorted({round(f0 + (f1 - f0) * k / max(1, n_frames - 1)) for k in range(n_frames)})
     res = []
@@ -251,14 +269,39 @@ def character_section(path, backend, n_frames):
     return res
 
 
-def joint_section(path, backend):
-    """A real elbow from rest: twisted 90 and 180 degrees, bent 120. Radius ratio over the vertices around the joint."""
+def joint_vertices(ob, rig, bone, rest, to_mesh, reach):
+    """Vertices within reach of the joint that the bone and its parent deform (at least 90% of their weight)."""
     from mathutils import Vector
+    names = {bone} | ({rig.data.bones[bone].parent.name} if rig.data.bones[bone].parent else set())
+    idx = {g.index for g in ob.vertex_groups if g.name in names}
+    head = to_mesh @ rig.data.bones[bone].head_local
+    out = []
+    for v in ob.data.vertices:
+        total = sum(g.weight for g in v.groups)
+        ours = sum(g.weight for g in v.groups if g.group in idx)
+        if total > 0 and ours >= 0.9 * total and (Vector(rest[3 * v.index:3 * v.index + 3]) - head).length < reach:
+            out.append(v.index)
+    return out
+
+
+def bone_segments(rig, names, to_mesh, rest):
+    if rest:
+        return [(tuple(to_mesh @ rig.data.bones[n].head_local), tuple(to_mesh @ rig.data.bones[n].tail_local))
+                for n in names]
+    return [(tuple(to_mesh @ rig.pose.bones[n].head), tuple(to_mesh @ rig.pose.bones[n].tail)) for n in names]
+
+
+def joint_section(path, backend, compare):
+    """A real elbow from rest: twisted 90 and 180 degrees, bent 120. Radius ratio over the vertices around the
+    joint, volume, and the bulge of the vertices the two bones deform."""
+    from mathutils import Vector
+    J = compare.joint
     meshes, rig = load.load(path)
-    bone = load.find_elbow(rig)
+    bone = J.find_elbow(rig)
     if bone is None:
         return None
-    load.rest_pose(rig)
+    J.rest_pose(rig)
+    bpy.context.view_layer.update()
     ob = max(meshes, key=lambda m: len(m.data.vertices))
     rest = methods.rest_positions(ob)
     ps = polys(ob.data)
@@ -286,41 +329,55 @@ def joint_section(path, backend):
         return None
     med = statistics.median(r for _, r in near)
     ring = [i for i, r in near if r > 0.3 * med]
+    bones = [n for n in (b.parent.name if b.parent else None, bone) if n]
+    around = joint_vertices(ob, rig, bone, rest, to_mesh, 0.6 * length)
+    rest_segs = bone_segments(rig, bones, to_mesh, True)
     d = Deformer(ob, rig, backend)
     rows = []
     for label, bend, twist in (('twist 90', 0.0, 90.0), ('twist 180', 0.0, 180.0), ('bend 120', 120.0, 0.0)):
-        load.bend_twist(rig, bone, bend, twist)
-        pos = {m: d.skinlab(m)[0] for m in ('LBS', 'DQS')}
+        J.bend_twist(rig, bone, bend, twist)
+        bpy.context.view_layer.update()
+        posed_segs = bone_segments(rig, bones, to_mesh, False)
+        pos = {m: d.skinlab(m)[0] for m in ('LBS', 'DQS', 'COR')}
         if pos['LBS'] is None:
             pos = {m: d.blender(m)[0] for m in ('LBS', 'DQS')}
+            pos['COR'] = None
         r = {'pose': label}
-        for m in ('LBS', 'DQS'):
-            r['ratio_' + m] = measure.radius_ratio(rest, pos[m], ring, tuple(head), tuple(axis)) if twist else None
-            r['vol_' + m] = measure.signed_volume(pos[m], tris) / v0 - 1.0 if closed and v0 else None
+        for m in ('LBS', 'DQS', 'COR'):
+            p = pos[m]
+            r['ratio_' + m] = (measure.radius_ratio(rest, p, ring, tuple(head), tuple(axis))
+                               if twist and p is not None else None)
+            r['vol_' + m] = measure.signed_volume(p, tris) / v0 - 1.0 if closed and v0 and p is not None else None
+            r['bulge_' + m] = measure.bulge(rest, p, around, rest_segs, posed_segs) if p is not None else None
         r['dist'] = max(measure.distances(pos['LBS'], pos['DQS']))
         rows.append(r)
     return {'file': os.path.relpath(path, os.path.join(REPO, 'data')), 'bone': bone, 'ring': len(ring),
-            'closed': closed, 'rows': rows, 'diag': diag}
+            'around': len(around), 'closed': closed, 'rows': rows, 'diag': diag}
 
 
 def joints_md(joints):
     out = ['## Real elbows, twisted and bent', '',
            'Each character from its rest pose (animation off), one bone moved: the forearm found by '
-           '`find_elbow` in `tools/comparison/load.py` (by name, by the Pinocchio joint naming, or the highest '
-           'middle bone of a three-bone limb), twisted about its own axis or bent about the hinge of the rest '
-           'limb. Radius ratio: the smallest distance to the forearm axis, posed over rest, among the vertices '
-           'in a slab across the elbow (the ring count below). Volume only for closed meshes.', '',
-           '| character | forearm bone | ring vertices | pose | LBS radius ratio | DQS radius ratio | LBS volume '
-           '| DQS volume | largest LBS-DQS distance |',
-           '|---|---|---:|---|---:|---:|---:|---:|---:|']
+           '`find_elbow` in the add-on\'s `compare/joint.py` (by name, by the Pinocchio joint naming, or the '
+           'highest middle bone of a three-bone limb), twisted about its own axis or bent about the hinge of the '
+           'rest limb. Radius ratio: the smallest distance to the forearm axis, posed over rest, among the '
+           'vertices in a slab across the elbow (the ring count below). Volume only for closed meshes. Bulge: over '
+           'the vertices within 0.6 forearm lengths of the elbow that the forearm and its parent deform (at least '
+           '90% of their weight; the joint count below), the largest growth of the distance to those two bones, '
+           'posed against rest, as a share of the bounding-box diagonal.', '',
+           '| character | forearm bone | ring / joint vertices | pose | radius ratio LBS / DQS / CoR '
+           '| volume LBS / DQS / CoR | bulge LBS / DQS / CoR | largest LBS-DQS distance |',
+           '|---|---|---:|---|---:|---:|---:|---:|']
+
+    def three(r, key, f):
+        return ' / '.join(f(r[key + m]) if r[key + m] is not None else '-' for m in ('LBS', 'DQS', 'COR'))
     for j in joints:
         for r in j['rows']:
-            out.append('| %s | %s | %d | %s | %s | %s | %s | %s | %.4g (%.2f%%) |' % (
-                j['file'], j['bone'], j['ring'], r['pose'],
-                '%.3f' % r['ratio_LBS'] if r['ratio_LBS'] is not None else '',
-                '%.3f' % r['ratio_DQS'] if r['ratio_DQS'] is not None else '',
-                pct(r['vol_LBS']) if r['vol_LBS'] is not None else 'open mesh',
-                pct(r['vol_DQS']) if r['vol_DQS'] is not None else 'open mesh',
+            out.append('| %s | %s | %d / %d | %s | %s | %s | %s | %.4g (%.2f%%) |' % (
+                j['file'], j['bone'], j['ring'], j['around'], r['pose'],
+                three(r, 'ratio_', lambda v: '%.3f' % v),
+                three(r, 'vol_', pct) if j['closed'] else 'open mesh',
+                three(r, 'bulge_', lambda v: '%+.2f%%' % (100.0 * v / j['diag'])),
                 r['dist'], 100.0 * r['dist'] / j['diag']))
     out.append('')
     return out
@@ -362,30 +419,40 @@ def characters_md(results):
     return out
 
 
+CESIUM = os.path.join(REPO, 'data', 'gltf', 'CesiumMan.glb')
+CESIUM_CREDIT = 'CesiumMan (c) 2017 Cesium, CC-BY 4.0'
 IMAGES = (
-    # (file in docs/img, turntable arguments, caption)
-    ('arm_twist180.png', ['--input', 'arm', '--twist', '180', '--closeup', 'auto', '--methods', 'lbs,dqs,heat',
-                          '--resolution', '220x150'], 'The arm, forearm twisted 180 degrees: LBS collapses to a '
-                                                     'candy wrapper, DQS keeps the radius.'),
-    ('arm_bend120.png', ['--input', 'arm', '--bend', '120', '--closeup', 'auto', '--methods', 'lbs,dqs,heat',
-                         '--resolution', '220x150'], 'The arm, elbow bent 120 degrees: LBS creases and loses '
-                                                    'volume inside the elbow, DQS keeps it (table below).'),
-    ('cesiumman_elbow_twist180.png', ['--input', os.path.join(REPO, 'data', 'gltf', 'CesiumMan.glb'), '--twist',
-                                      '180', '--closeup', 'auto', '--azimuth', '0', '--methods', 'lbs,dqs,heat',
-                                      '--resolution', '180x150'],
-     'CesiumMan (c) 2017 Cesium, CC-BY 4.0: the elbow bone twisted 180 degrees from the rest pose.'),
+    # (file in docs/img, tools/turntable.py arguments, caption); each is the job's contact sheet
+    ('arm_twist180.png', ['--input', 'arm', '--twist', '180', '--closeup', 'auto', '--methods', 'lbs,dqs,cor,heat'],
+     'The arm, forearm twisted 180 degrees: LBS pinches to a candy wrapper, DQS and CoR keep the radius; the '
+     'cross-section shows the LBS outline collapsed at the joint.'),
+    ('arm_bend120.png', ['--input', 'arm', '--bend', '120', '--closeup', 'auto', '--methods', 'lbs,dqs,cor,heat'],
+     'The arm, elbow bent 120 degrees, seen into the bend: LBS creases and thins at the joint (the narrow '
+     'outline), DQS and CoR keep the outer side at the rest radius.'),
+    ('arm_twist_sweep.png', ['--input', 'arm', '--sweep', 'twist', '--twist', '180', '--orbit-frames', '8',
+                             '--methods', 'lbs,dqs,heat', '--no-video'],
+     'The arm twisting from 0 to 180 degrees, one heat scale for every frame (the legend).'),
+    ('cesiumman_elbow_bend120.png', ['--input', CESIUM, '--bend', '120', '--closeup', 'auto',
+                                     '--methods', 'lbs,dqs,cor,heat'],
+     CESIUM_CREDIT + ': the elbow bent 120 degrees from the rest pose.'),
+    ('cesiumman_elbow_twist180.png', ['--input', CESIUM, '--twist', '180', '--closeup', 'auto',
+                                      '--methods', 'lbs,dqs,cor,heat'],
+     CESIUM_CREDIT + ': the elbow twisted 180 degrees from the rest pose.'),
 )
 
 
-def render_images(out_dir, backend):
+def render_images(out_dir):
+    """Each image is the contact sheet of one tools/turntable.py job, copied into out_dir/img."""
     import turntable
     made = []
     img_dir = os.path.join(out_dir, 'img')
     os.makedirs(img_dir, exist_ok=True)
     for fname, args, caption in IMAGES:
         tmp = os.path.join(REPO, 'build', 'report', os.path.splitext(fname)[0])
-        turntable.main(args + ['--out', tmp, '--backend', backend])
-        shutil.copyfile(os.path.join(tmp, 'frames', 'frame_0001.png'), os.path.join(img_dir, fname))
+        if os.path.isdir(tmp):
+            shutil.rmtree(tmp)
+        turntable.main(args + ['--out', tmp])
+        shutil.copyfile(os.path.join(tmp, 'contact_sheet.png'), os.path.join(img_dir, fname))
         made.append((fname, caption))
     return made
 
@@ -395,28 +462,31 @@ def main(argv):
     p.add_argument('--out', default=os.path.join(REPO, 'docs'), help='folder for comparison.md and img/')
     p.add_argument('--no-images', action='store_true')
     p.add_argument('--backend', default='skinlab', choices=('skinlab', 'armature'),
-                   help='armature: measure Blender\'s Armature modifier only (when Skinlab is not built)')
+                   help='armature: measure Blender\'s Armature modifier only (the add-on is still needed for '
+                   'the images)')
     p.add_argument('--frames', type=int, default=8, help='frames sampled from each clip')
     a = p.parse_args(argv)
     t0 = time.perf_counter()
+    sk = methods.load_skinlab(required=True)  # the comparison's helpers and images live in the add-on
+    compare = importlib.import_module(sk.__name__ + '.compare')
     arm_md, facts = arm_section(a.backend)
     print('report: arm done (%.1fs)' % (time.perf_counter() - t0))
     gltf_dir = os.path.join(REPO, 'data', 'gltf')
     chars = []
     for f in sorted(os.listdir(gltf_dir)):
         if f.endswith(('.glb', '.gltf')):
-            chars += character_section(os.path.join(gltf_dir, f), a.backend, a.frames)
+            chars += character_section(os.path.join(gltf_dir, f), a.backend, a.frames, compare)
             print('report: %s done (%.1fs)' % (f, time.perf_counter() - t0))
     joints = []
     for f in ('gltf/CesiumMan.glb', 'gltf/RiggedFigure.glb', 'gltf/Fox.glb',
               'pinocchio/cesiumman/cesiumman_pinocchio_frame.obj'):
         if f.endswith('.obj') and a.backend != 'skinlab':
             continue  # the Pinocchio importer is part of the add-on
-        j = joint_section(os.path.join(REPO, 'data', f), a.backend)
+        j = joint_section(os.path.join(REPO, 'data', f), a.backend, compare)
         if j:
             joints.append(j)
         print('report: %s elbow done (%.1fs)' % (f, time.perf_counter() - t0))
-    imgs = [] if a.no_images else render_images(a.out, a.backend if a.backend == 'armature' else 'skinlab')
+    imgs = [] if a.no_images else render_images(a.out)
     sk = methods.load_skinlab() if a.backend == 'skinlab' else None
     t180, b120 = facts['t180'], facts['b120']
     when = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
@@ -434,12 +504,18 @@ def main(argv):
           'and %.3f with DQS; the arm\'s volume changes by %s (LBS) and %s (DQS).' % (
               t180['ratio_LBS'], t180['ratio_DQS'], pct(t180['vol_LBS']), pct(t180['vol_DQS'])),
           '- Elbow bent 120 degrees: volume %s with LBS, %s with DQS; the methods differ by up to %.3f '
-          '(the arm\'s radius is %.2f).' % (pct(b120['vol_LBS']), pct(b120['vol_DQS']), b120['lbs_dqs'],
-                                            arm_mod.RADIUS),
+          '(the arm\'s radius is %.2f). The largest bulge beyond the rest surface at the bend: LBS %+.4f, '
+          'DQS %+.4f, CoR %s.' % (pct(b120['vol_LBS']), pct(b120['vol_DQS']), b120['lbs_dqs'], arm_mod.RADIUS,
+                                   b120['bulge_LBS'], b120['bulge_DQS'], opt(b120['bulge_COR'], '%+.4f')),
           '']
     if imgs:
-        md += ['Left to right: LBS, DQS, and the DQS result coloured by the distance between the two (dark blue '
-               'zero, red the largest, printed in the label). Rendered by `tools/turntable.py` (Workbench).', '']
+        md += ['Each image is one sheet of `tools/turntable.py` (Workbench), the command in `tools/report.py`. '
+               'Columns left to right: the methods named in their header bands, then the DQS result coloured by '
+               'its distance to LBS. The colours run from dark blue (0) to red at one fixed distance for the whole '
+               'sheet, 5% of the character\'s height, given in the legend below the tiles; the header of the heat '
+               'column gives the largest distance in that frame. A close-up\'s second row shows where the joint is '
+               '(ringed) and the cross-section through it: the rest outline and the LBS, DQS and CoR outlines over '
+               'each other.', '']
         for fname, caption in imgs:
             md += ['![%s](img/%s)' % (caption, fname), '', '*%s*' % caption, '']
     md += arm_md + characters_md(chars) + joints_md(joints)

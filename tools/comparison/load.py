@@ -1,4 +1,6 @@
-"""Inputs: the procedural arm, .blend, .glb/.gltf, .fbx, a Pinocchio rig (OBJ). Each becomes (meshes, armature)."""
+"""Inputs: the procedural arm, .blend, .glb/.gltf, .fbx, a Pinocchio rig (OBJ). Each becomes (meshes, armature).
+
+Finding the elbow and bending or twisting a joint live in the add-on (skinlab.compare.joint)."""
 import os
 import re
 
@@ -114,68 +116,3 @@ def apply_pose(rig, pose, keep_others=True):
         pb.rotation_mode = 'XYZ'
         pb.rotation_euler = [math.radians(a) for a in rot]
     bpy.context.view_layer.update()
-
-
-def find_elbow(rig):
-    """A forearm bone: by name (forearm, lowerarm, elbow), else the highest middle bone of a three-bone limb."""
-    hint = rig.get('comparison_elbow')
-    if isinstance(hint, str) and hint in rig.data.bones:
-        return hint
-    names = [b.name for b in rig.data.bones]
-    for pat in ('forearm', 'lowerarm', 'lower_arm', 'elbow'):
-        hit = [n for n in names if pat in n.lower().replace('.', '_')]
-        if hit:
-            left = [n for n in hit if 'left' in n.lower() or n.lower().endswith(('.l', '_l'))]
-            return (left or hit)[0]
-    best = None
-    for b in rig.data.bones:
-        # A limb hangs from a branching bone: parent -> upper -> fore -> ...
-        up = b.parent
-        if up is None or up.parent is None or len(up.parent.children) < 3 or len(up.children) != 1:
-            continue
-        if len(b.children) != 1:
-            continue
-        z = (rig.matrix_world @ b.head_local).z
-        if best is None or z > best[0]:
-            best = (z, b.name)
-    return best[1] if best else None
-
-
-def rest_pose(rig):
-    """Every pose bone back to rest, animation detached (the chosen pose alone deforms the mesh)."""
-    if rig.animation_data:
-        rig.animation_data.action = None
-    for pb in rig.pose.bones:
-        pb.location = (0.0, 0.0, 0.0)
-        pb.rotation_mode = 'QUATERNION'
-        pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
-        pb.scale = (1.0, 1.0, 1.0)
-    bpy.context.view_layer.update()
-
-
-def bend_twist(rig, bone, bend=0.0, twist=0.0):
-    """Twist `bone` about its own axis, then bend it (degrees) about the joint's hinge axis.
-
-    The hinge is the normal of the plane of the parent bone and this one at rest, so that a slightly bent rest
-    limb flexes the way it already leans; a straight limb bends about the bone's local X.
-    Returns the hinge axis in world space.
-    """
-    import math
-    from mathutils import Quaternion, Vector
-    if bone not in rig.pose.bones:
-        raise InputError('the armature %s has no bone %s' % (rig.name, bone))
-    b = rig.data.bones[bone]
-    axis = Vector((1.0, 0.0, 0.0))
-    if b.parent is not None:
-        up = (b.parent.tail_local - b.parent.head_local).normalized()
-        fo = (b.tail_local - b.head_local).normalized()
-        hinge = up.cross(fo)
-        if hinge.length > 0.05:  # more than about 3 degrees of rest bend
-            axis = (b.matrix_local.to_3x3().inverted() @ hinge).normalized()
-    pb = rig.pose.bones[bone]
-    pb.rotation_mode = 'QUATERNION'
-    pb.rotation_quaternion = (Quaternion(axis, math.radians(bend)) @
-                              Quaternion(Vector((0.0, 1.0, 0.0)), math.radians(twist)))
-    bpy.context.view_layer.update()
-    # The hinge in world space: a camera looking along it sees the bend side on.
-    return (rig.matrix_world.to_3x3() @ (b.matrix_local.to_3x3() @ axis)).normalized()

@@ -88,3 +88,28 @@ def heat_colors(dist, scale):
                             c0[2] + u * (c1[2] - c0[2]), 1.0))
                 break
     return out
+
+
+def segment_distance(p, a, b):
+    """Distance from point p to the segment a-b (3-tuples)."""
+    ab = (b[0] - a[0], b[1] - a[1], b[2] - a[2])
+    ap = (p[0] - a[0], p[1] - a[1], p[2] - a[2])
+    ll = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2]
+    t = (ab[0] * ap[0] + ab[1] * ap[1] + ab[2] * ap[2]) / ll if ll > 0 else 0.0
+    t = min(1.0, max(0.0, t))
+    return math.sqrt(sum((ap[k] - t * ab[k]) ** 2 for k in range(3)))
+
+
+def bulge(rest, posed, idx, rest_segments, posed_segments):
+    """The largest outward displacement beyond the rest surface at a joint: over the vertices idx, the distance of
+    the posed vertex to the posed skeleton (the nearest of posed_segments, each (head, tail)) minus the distance of
+    its rest position to the rest skeleton. 0 or more where the skin swells past its rest radius, negative where
+    every vertex moved inward. Units of the coordinates."""
+    worst = -math.inf
+    for i in idx:
+        r = rest[3 * i:3 * i + 3]
+        p = posed[3 * i:3 * i + 3]
+        d0 = min(segment_distance(r, a, b) for a, b in rest_segments)
+        d1 = min(segment_distance(p, a, b) for a, b in posed_segments)
+        worst = max(worst, d1 - d0)
+    return worst
