@@ -520,15 +520,18 @@ def main(argv):
             md += ['![%s](img/%s)' % (caption, fname), '', '*%s*' % caption, '']
     md += arm_md + characters_md(chars) + joints_md(joints)
     md += ['## Rendering the comparison yourself', '',
-           '- `./build.sh demo` (that is, `tools/demo.sh`): the arm twisting 0..180 and bending 0..120, a turntable of '
-           'the twisted arm with Blender\'s own Preserve Volume as a third column, elbow close-ups of the arm and '
-           'CesiumMan and of its Pinocchio rig, a CesiumMan turntable; PNG frames, contact sheets and H.264 videos in `out/`, with the '
-           'character\'s license in `out/ATTRIBUTION.md`.',
-           '- `blender -b --python tools/turntable.py -- --input FILE|arm --methods lbs,dqs,heat --out DIR` for any '
-           '.blend, .glb/.gltf, .fbx or Pinocchio rig (.obj); `--closeup auto --bend 120` or `--twist 180` for a '
-           'joint, `--sweep bend|twist` to animate it, `--frames START:END` to split the orbit over farm jobs, '
-           '`--engine eevee|cycles` (the docstring lists everything).',
-           '- In Blender: Render > Skinlab LBS/DQS Turntable on the active skinned mesh.', '']
+           '- `./build.sh demo` (that is, `tools/demo.sh`): CesiumMan orbiting for 5 s at 24 fps (Skinlab LBS, DQS, '
+           'Blender\'s Preserve Volume and the heat column) and its walk clip side by side, the arm twisting 0..180 '
+           'and bending 0..120 (with CoR), joint close-ups of the arm, CesiumMan and its Pinocchio rig; PNG frames, '
+           'contact sheets, H.264 videos and info.json in `out/`, the character\'s license in `out/ATTRIBUTION.md`. '
+           'Review size by default (frames at least 1280 pixels wide, sheets within 1920x1080); '
+           '`SKINLAB_DEMO_PREVIEW=1` renders them small and fast.',
+           '- `blender -b --python tools/turntable.py -- --input FILE|arm --out DIR` for any .blend, .glb/.gltf, .fbx '
+           'or Pinocchio rig (.obj): `--closeup auto --bend 120` or `--twist 180` for a joint, `--sweep bend|twist` '
+           'to animate it, `--clip` for the animation, `--heat-scale 2%` or a length, `--frames START:END` to split '
+           'the frames over farm jobs, `--engine eevee|cycles`, `--preview` (the docstring lists everything).',
+           '- In Blender: Render > Skinlab Comparison on the active skinned mesh (a turntable or a joint close-up). '
+           'The same renderer (`skinlab.compare`, shipped in the add-on) makes all three.', '']
     md += ['## Notes', '',
            '- A mesh counts as closed only if the weld leaves no boundary or non-manifold edge; open meshes get '
            'no volume figure, since a signed tetrahedron sum is not a volume there.',

@@ -67,7 +67,7 @@ def parse_args(argv):
     p.add_argument('--azimuth', type=float, default=-90.0, help='first view, degrees (-90: from -Y, the front)')
     p.add_argument('--elevation', type=float, default=12.0)
     p.add_argument('--fps', type=int, default=24)
-    p.add_argument('--no-video', action='store_true', help='skip the contact sheet and the video')
+    p.add_argument('--no-video', action='store_true', help='skip the video (frames and contact sheet only)')
     a = p.parse_args(argv)
     a.tile = None
     if a.resolution:
@@ -211,8 +211,7 @@ def main(argv):
     subject = R.Subject(meshes, rig, source=source, clip=clip_name, pose=pose_text)
     opt = R.Options(methods=tuple(a.keys), heat=a.heat_pair, heat_scale=a.heat_scale,
                     heat_per_frame=a.heat_per_frame, engine=a.engine, samples=a.samples, preview=a.preview,
-                    tile=a.tile, elevation=a.elevation, azimuth=a.azimuth, fps=a.fps, video=not a.no_video,
-                    sheet=not a.no_video)
+                    tile=a.tile, elevation=a.elevation, azimuth=a.azimuth, fps=a.fps, video=not a.no_video)
     print('turntable: %s, %d vertices, columns %s, engine %s, pose %s'
           % (a.input, sum(len(m.data.vertices) for m in meshes), ', '.join(a.keys), a.engine, pose_text))
     if a.sweep:
@@ -230,7 +229,10 @@ def main(argv):
         f0, f1 = (int(v) for v in a.action_obj.frame_range)
         R.clip(subject, opt, a.out, range(f0, f1 + 1), a.first, a.last)
     elif a.closeup:
-        R.closeup(subject, opt, a.out, a.joint, a.view)
+        view = a.view
+        if view == 'auto' and (a.bend is not None) != (a.twist is not None):
+            view = 'bend' if a.bend is not None else 'twist'  # the move asked for; else the pose decides
+        R.closeup(subject, opt, a.out, a.joint, view)
     else:
         R.turntable(subject, opt, a.out, a.orbit_frames, a.first, a.last)
     text = attribution(a.input) if a.input != 'arm' else None

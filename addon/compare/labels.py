@@ -157,7 +157,8 @@ class Labels:
             return self.cache[key]
         size, lines = self.lines(runs, w, size, pad)
         lh = self.line_height(size)
-        h = max(h, len(lines) * lh + 8)
+        if len(lines) > 1:  # one line is centred in the band's own height
+            h = max(h, len(lines) * lh + 8)
         gap = 0.45 * size
         k = 0
         for n, line in enumerate(lines):

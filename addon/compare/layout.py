@@ -50,8 +50,8 @@ def title_strip(lab, w, left, right, right_w=None):
     """The title: left runs (file, object, clip or pose) left-aligned and right runs (angle, versions)
     right-aligned on one line, or each on lines of its own when they do not fit side by side. right_w: the width
     kept for the right runs (the frames of one video keep one layout while the angle changes)."""
-    lw = lab.width_of(left, labels.TITLE_SIZE) + 24
-    rw = right_w or lab.width_of(right, labels.MIN_SIZE) + 24
+    lw = lab.width_of(left, labels.TITLE_SIZE) / 0.97 + 24
+    rw = right_w or lab.width_of(right, labels.MIN_SIZE) / 0.97 + 24  # band()'s room: pads and slack
     if lw + rw <= w:
         a = lab.band(left, w - int(rw), TITLE_H, labels.TITLE_SIZE, labels.TITLE_BG)
         b = lab.band(right, int(rw), TITLE_H, labels.MIN_SIZE, labels.TITLE_BG, align='RIGHT')

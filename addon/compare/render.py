@@ -462,13 +462,13 @@ def closeup(subject, opt, out, bone, view='auto'):
         fr = joint.Frame(rig, bone, dg)
         if view == 'auto':
             view = 'bend' if math.degrees(fr.bend) > 20.0 else 'twist'
-        reach = 0.45 * fr.length
-        pts = [p for p in comp.world_points(1) if (Vector(p) - fr.head).length < reach]
+        reach = 0.7 * fr.length  # the joint with enough of both limbs to tell what it is
+        pts = limb_points(comp, rig, bone, dg, fr.head, reach)
         center, radius = bounds(pts) if pts else (fr.head, reach)
         cam = comp.camera
         cam.frame_sphere(center, radius)
-        direction = fr.bend_view() if view == 'bend' else fr.twist_view()
-        cam.look_from(direction, up=Vector((0.0, 0.0, 1.0)))
+        direction = clear_view(comp, cam, center, radius, fr.bend_view() if view == 'bend' else fr.twist_view(),
+                               fr)
         if opt.engine != 'workbench':
             comp.stage.add_lights(center, radius)
         tiles_dir = os.path.join(out, 'tiles')
@@ -476,10 +476,15 @@ def closeup(subject, opt, out, bone, view='auto'):
         lab = comp.labels
         row1 = layout.block(lab, [(comp.header(c, largest, comp.two_line_heat()), im) for c, im in tiles])
         # Row 2: where on the character, and the cross-section, filling the width of row 1.
+        caption = "%s view, joint %s" % (view, bone)
         if opt.preview or opt.tile:
-            h2 = th
-        else:  # the rest of a 1920x1080 sheet
-            h2 = min(420, layout.REVIEW_H - layout.sheet_height(1, th, False) - layout.HEADER_H - layout.GAP)
+            h2 = max(th, 240)
+        else:  # the rest of a 1920x1080 sheet, below the title strip, row 1 and above the legend
+            title = layout.title_strip(lab, row1.w, subject.title_left(), comp.title_right(caption))
+            leg = comp.legend()
+            used = title.h + row1.h + (lab.legend(row1.w, leg.title, leg.scale_text, leg.detail, layout.LEGEND_H).h
+                                       if leg else 0)
+            h2 = min(420, layout.REVIEW_H - used - layout.HEADER_H - 3 * layout.GAP)
             h2 -= h2 % 2
         w_where = _even(min(0.8 * h2, row1.w * 0.3))
         w_sec = row1.w - w_where - layout.GAP
@@ -487,7 +492,6 @@ def closeup(subject, opt, out, bone, view='auto'):
         sec = section_figure(comp, bone, dg, w_sec, h2, view == 'bend')
         row2 = layout.block(lab, [("where: the ringed joint (bone %s)" % bone, where),
                                   ("cross-section through the joint", sec)])
-        caption = "%s view, joint %s" % (view, bone)
         sheet = layout.sheet(lab, [[row1], [row2]], subject.title_left(), comp.title_right(caption), comp.legend())
         frames_dir = os.path.join(out, 'frames')
         os.makedirs(frames_dir, exist_ok=True)
@@ -502,6 +506,63 @@ def closeup(subject, opt, out, bone, view='auto'):
         return {'sheet': path}
     finally:
         comp.remove()
+
+
+def limb_points(comp, rig, bone, dg, head, reach):
+    """World positions, within reach of the joint, of the vertices that the bone and its parent deform (most of
+    their weight): the limb, not the torso or the head that may lie as near."""
+    b = rig.data.bones[bone]
+    names = {bone} | ({b.parent.name} if b.parent else set()) | {c.name for c in b.children}
+    col = comp.columns[0]
+    out = []
+    for i, ob in enumerate(col.objects):
+        idx = {g.index for g in ob.vertex_groups if g.name in names}
+        if not idx:
+            continue
+        co = col.positions(i, dg)
+        m = ob.matrix_world
+        for v in ob.data.vertices:
+            total = ours = 0.0
+            for g in v.groups:
+                total += g.weight
+                if g.group in idx:
+                    ours += g.weight
+            if total > 0.0 and ours >= 0.75 * total:
+                p = m @ Vector(co[3 * v.index:3 * v.index + 3])
+                if (p - head).length < reach:
+                    out.append(tuple(p))
+    return out
+
+
+def clear_view(comp, cam, center, radius, preferred, fr):
+    """The camera direction nearest the preferred one from which nothing else stands in front of the joint
+    (rays from the camera to the close-up's middle and around it must first hit something near it)."""
+    dg = comp.stage.scene.view_layers[0].depsgraph
+    up = Vector((0.0, 0.0, 1.0))
+    side = preferred.cross(up)
+    side = side.normalized() if side.length > 1e-6 else Vector((1.0, 0.0, 0.0))
+    tries = [preferred]
+    for a in (25.0, -25.0, 50.0, -50.0, 80.0, -80.0):
+        from mathutils import Quaternion
+        tries.append(Quaternion(up, math.radians(a)) @ preferred)
+        tries.append((Quaternion(side, math.radians(a)) @ preferred).normalized())
+    best, best_clear = preferred, -1
+    for d in tries:
+        cam.look_from(d, up=up)
+        origin = cam.ob.location.copy()
+        clear = 0
+        for off in ((0, 0), (0.5, 0), (-0.5, 0), (0, 0.5), (0, -0.5)):
+            target = Vector(center) + side * (off[0] * radius) + up * (off[1] * radius)
+            ray = target - origin
+            hit, loc, _n, _i, _o, _m = comp.stage.scene.ray_cast(dg, origin, ray.normalized(), distance=ray.length)
+            if not hit or (loc - Vector(center)).length < 1.2 * radius:
+                clear += 1
+        if clear == 5:
+            return d
+        if clear > best_clear:
+            best, best_clear = d, clear
+    cam.look_from(best, up=up)
+    return best
 
 
 def where_inset(comp, fr, center, radius, direction, w, h, path):
@@ -524,7 +585,8 @@ def where_inset(comp, fr, center, radius, direction, w, h, path):
         cam.look_from(direction, up=Vector((0.0, 0.0, 1.0)))
         cu = bpy.data.curves.new("Skinlab where", 'CURVE')
         cu.dimensions = '3D'
-        cu.bevel_depth = 0.012 * r_all
+        cu.bevel_depth = 0.015 * r_all
+        radius = max(radius, 0.08 * r_all)  # visible even when the close-up is a small part of the character
         sp = cu.splines.new('POLY')
         sp.points.add(47)
         co = []
@@ -534,7 +596,8 @@ def where_inset(comp, fr, center, radius, direction, w, h, path):
         sp.points.foreach_set('co', co)
         sp.use_cyclic_u = True
         ring = st.new_object("Skinlab where", cu)
-        ring.location = center
+        # Just in front of the character towards the camera, so that the limb does not hide it.
+        ring.location = Vector(center) + Vector(direction).normalized() * (radius + 0.1 * r_all)
         ring.rotation_mode = 'QUATERNION'
         ring.rotation_quaternion = cam.ob.rotation_quaternion
         ring.color = (1.0, 0.75, 0.0, 1.0)

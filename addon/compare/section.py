@@ -169,6 +169,7 @@ def figure(outlines, w, h, bend=True, unit=None):
         cam.rotation_euler = (0.0, 0.0, 0.0)
         cam.data.clip_start = 0.1 * scale
         cam.data.clip_end = 100.0 * scale * h
+        collapsed = set()
         for k, (name, lines) in enumerate(outlines):
             cu = bpy.data.curves.new("Skinlab section " + name, 'CURVE')
             cu.dimensions = '3D'
@@ -185,6 +186,17 @@ def figure(outlines, w, h, bend=True, unit=None):
                 sp.points.foreach_set('co', co)
             ob = st.new_object("Skinlab section " + name, cu)
             ob.color = tuple(labels._linear(c) for c in COLORS.get(name, (1, 1, 1))) + (1.0,)
+            pts_k = [p for line in lines for p in line]
+            us, vs = [p[0] for p in pts_k], [p[1] for p in pts_k]
+            if max(max(us) - min(us), max(vs) - min(vs)) < 6.0 * scale:
+                # Collapsed to (nearly) a point: a cross marks where, the key says so.
+                cu.splines.clear()
+                cx, cy, arm = 0.5 * (max(us) + min(us)), 0.5 * (max(vs) + min(vs)), 9.0 * scale
+                for a, b in (((cx - arm, cy - arm), (cx + arm, cy + arm)), ((cx - arm, cy + arm), (cx + arm, cy - arm))):
+                    sp = cu.splines.new('POLY')
+                    sp.points.add(1)
+                    sp.points.foreach_set('co', (a[0], a[1], 8.0 * k * scale, 1.0, b[0], b[1], 8.0 * k * scale, 1.0))
+                collapsed.add(name)
         # Scale bar: a round length near a fifth of the width, bottom left, labelled.
         bar = _round_length(0.22 * w * scale)
         x0, y0 = -0.5 * w * scale + 24 * scale, -0.5 * h * scale + 26 * scale
@@ -199,13 +211,14 @@ def figure(outlines, w, h, bend=True, unit=None):
         _text(st, (unit(bar) if unit else '%g' % bar), x0 + bar + 8 * scale, y0, labels.MIN_SIZE * scale,
               labels.TEXT)
         if bend:
-            _text(st, "inside of the bend \u2192", 0.5 * w * scale - 14 * scale, y0, labels.MIN_SIZE * scale,
+            _text(st, "right: the inside of the bend", 0.5 * w * scale - 14 * scale, y0, labels.MIN_SIZE * scale,
                   labels.DIM, align='RIGHT')
         # The key: each outline's name in its colour, top left.
         x = -0.5 * w * scale + 16 * scale
         y = 0.5 * h * scale - 22 * scale
         for name, _lines in outlines:
-            ob = _text(st, name if name != 'COR' else 'CoR', x, y, labels.HEADER_SIZE * scale, COLORS.get(name))
+            text = (name if name != 'COR' else 'CoR') + (" (collapsed to a point, \u00d7)" if name in collapsed else "")
+            ob = _text(st, text, x, y, labels.HEADER_SIZE * scale, COLORS.get(name))
             st.scene.view_layers[0].update()
             xs = [v[0] for v in ob.evaluated_get(st.scene.view_layers[0].depsgraph).bound_box]
             x += (max(xs) - min(xs)) + 18 * scale
