@@ -113,19 +113,19 @@ class Session:
         except ops.AddonException as ex:
             failures.append(check.Failure("exception", params.get("pair"), "the add-on raised:\n%s" % ex))
         except Exception:
-            tb = traceback.format_exc()
-            frames = traceback.extract_tb(sys.exc_info()[2])
-            kind = "exception" if any(os.sep + "skinlab" + os.sep in fr.filename for fr in frames) else "tester"
-            failures.append(check.Failure(kind, params.get("pair"), "%s raised:\n%s" % (name, tb)))
+            failures.append(_exception_failure(name, params))
         finally:
             try:
                 world.to_object_mode()
             except Exception:
                 pass
         if not failures:
-            claimed = world.claims()
-            failures += check.check_refusals(out, claimed)
-            failures += check.check_pairs(self.stats if self.counting else None)
+            try:
+                claimed = world.claims()
+                failures += check.check_refusals(out, claimed)
+                failures += check.check_pairs(self.stats if self.counting else None)
+            except Exception:
+                failures.append(_exception_failure("the check", params))
             if self.counting:
                 self.stats["refusals"] += len(out.refusals)
         err = self.tee.take()
@@ -196,7 +196,15 @@ class Session:
             if not world.full_pairs():
                 break
             name = rng.choices(names, weights)[0]
-            params = ops.OPS[name].gen(ops.Gen(rng, self))
+            try:
+                params = ops.OPS[name].gen(ops.Gen(rng, self))
+            except Exception:
+                if steps:  # reported at the last step taken, whose state the draw read
+                    found.append((_exception_failure(name + " (drawing its step)", {}), len(steps) - 1,
+                                  list(steps)))
+                else:
+                    traceback.print_exc()
+                break
             if params is None:
                 misses += 1
                 if misses > 1000:
@@ -266,6 +274,14 @@ class Session:
             case["pair"] = seen[-1][1].pair
         self.journal.write(ev="shrunk", signature=list(sig), steps=len(steps), trials=trials)
         return case
+
+
+def _exception_failure(what, params):
+    """The exception being handled, as a failure: "exception" if it came from the add-on's code, else "tester"."""
+    tb = traceback.format_exc()
+    frames = traceback.extract_tb(sys.exc_info()[2])
+    kind = "exception" if any(os.sep + "skinlab" + os.sep in fr.filename for fr in frames) else "tester"
+    return check.Failure(kind, params.get("pair"), "%s raised:\n%s" % (what, tb))
 
 
 VARIANT_KEYS = ("via", "mode", "action", "type", "where", "option", "to", "linked", "redo", "method", "show",

@@ -73,16 +73,22 @@ def skinlab_active(obj):
     """True if Skinlab says it deforms obj (its modifier is there)."""
     mod = addon()
     if mod is None:
-        return any(m.type == 'NODES' and m.node_group is not None and m.node_group.get("skinlab_node_group") == 1
-                   for m in obj.modifiers)
-    try:
-        return bool(mod.status(obj).get("active"))
-    except Exception:
-        return False
+        return skinlab_modifier(obj) is not None
+    return bool(mod.status(obj).get("active"))
 
 
 def skinlab_modifier(obj):
-    """Skinlab's modifier on obj: a Geometry Nodes modifier whose node group carries Skinlab's mark."""
+    """Skinlab's modifier on obj: the add-on's own answer where it gives one (skinlab.skin.output.find_modifier,
+    what its tests use), else a Geometry Nodes modifier whose node group carries Skinlab's mark."""
+    mod = addon()
+    find = getattr(getattr(getattr(mod, "skin", None), "output", None), "find_modifier", None)
+    if find is None:
+        find = getattr(getattr(mod, "apply", None), "find_modifier", None)  # the session's base code
+    if find is not None:
+        try:
+            return find(obj)
+        except Exception:
+            pass
     for m in obj.modifiers:
         if m.type == 'NODES' and m.node_group is not None and m.node_group.get("skinlab_node_group") == 1:
             return m
