@@ -129,7 +129,8 @@ def shrink_crash(cmd, case, work, hang_s, deadline):
             return c["found_at"]
         return None
 
-    steps, trials = shrinking.shrink(case["steps"], fails, deadline)
+    first = shrinking.focus(case["steps"], case["pair"], case["config"]) if case.get("pair") is not None else None
+    steps, trials = shrinking.shrink(case["steps"], fails, deadline, first=first)
     case.update(steps=steps, trials=trials, shrunk=time.time() < deadline)
     return case
 

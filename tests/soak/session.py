@@ -251,7 +251,9 @@ class Session:
         sig = cases.signature(case)
         config, steps = case["config"], case["steps"]
         self.journal.write(ev="shrink", signature=list(sig), steps=len(steps))
-        steps, trials = shrinking.shrink(steps, self.still_fails(config, sig, case.get("pair")), deadline, log)
+        first = shrinking.focus(steps, case.get("pair"), config) if case.get("pair") is not None else None
+        steps, trials = shrinking.shrink(steps, self.still_fails(config, sig, case.get("pair")), deadline, log,
+                                         first)
         # Then the scene: a rig or a mesh less while it still fails.
         smaller = True
         while smaller and (deadline is None or time.time() < deadline):
