@@ -162,6 +162,8 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
 /* pose.c: per-call bone tables. Return SKL_OK or an error (nothing written to the caller). */
 int32_t skl_validate_matrices(const float *m, size_t n_bones);
 void skl_pose_lbs(float *mats, const float *m, size_t n_bones);
+/* The sign of pair p: its slot bone's rotation against its strongest bone's, the dot in the kernels' order. */
+float skl_pair_sign(const float *dqs, const struct skl_bind *bind, size_t p);
 /* Each sign pair's dual quaternion, signed against its strongest bone's (after skl_pose_dqs). */
 void skl_pose_pairs(float *pair_dqs, const float *dqs, const struct skl_bind *bind);
 /* Scaled DQS: per pair, 32 floats: the signed real part (4); the signed dual part as an affine map of the rest
@@ -220,7 +222,8 @@ int32_t skl_blend_check(const skl_bind_options *o, size_t n_vertices);
 int32_t skl_blend_store(struct skl_bind *b, const skl_bind_options *o);
 void skl_bind_free_methods(struct skl_bind *b);
 
-/* kernels_blend.c: BLEND and COR on whole chunks. The BLEND kernel receives a skl_blend_args (base first). */
+/* kernels_blend.c (BLEND) and kernels_cor.c (COR): the portable kernels and the SIMD ones' pair tables. The BLEND
+ * kernel receives a skl_blend_args (base first). */
 typedef struct skl_blend_args {
     skl_kernel_args base;
     skl_kernel_fn lbs, dqs; /* the kernels whose results are mixed (already chosen for SIMD, normals, scale) */
@@ -234,7 +237,7 @@ void skl_pose_blend_pairs(float *tab, const float *dqs, const float *mats, const
 /* COR per pair: the signed rotation (4), then the LBS matrix's columns packed xyz (12): two 8-float rows. */
 #define SKL_COR_PAIR_FLOATS 16u
 void skl_pose_cor_pairs(float *tab, const float *dqs, const float *mats, const struct skl_bind *bind);
-/* kernels_blend_avx2.c (bind->pairs required) */
+/* kernels_cor_avx2.c and kernels_blend_avx2.c (bind->pairs required) */
 void skl_cor_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 void skl_cor_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
 /* BLEND, unscaled poses (a is a skl_blend_args): pure chunks run its lbs or dqs kernel (pair_dqs holds DQS's pair

@@ -326,7 +326,7 @@ AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const 
     load16(P, b->rest_pos + 3 * r->v, r->n, p);
     if (with_normals) load16(P, b->rest_nrm + 3 * r->v, r->n, nn);
     if (method == M_COR) {
-        /* R(q) (p - c) + A c, normals R(q) n (as kernels_blend_avx2.c) */
+        /* R(q) (p - c) + A c, normals R(q) n (as kernels_cor_avx2.c) */
         __m512 m[12], q[4], ctr[3], x[3], xr[3], ac[3];
         cor_blend(a, r, m, q);
         const __m512 inv2 = dq_inv2(q);

@@ -359,3 +359,12 @@ void skl_pose_bones_scaled(float *tab, const float *dqs, const float *scales, si
     for (size_t i = 0; i <= n_bones; i++)
         scaled_row(tab + SKL_PAIR_SCALED_FLOATS * i, dqs + SKL_DQ_FLOATS * i, scales + SKL_MAT_FLOATS * i, 1.0);
 }
+
+/* The pair's sign: the slot bone's rotation against the strongest bone's, the dot in the other kernels' order. */
+float skl_pair_sign(const float *dqs, const struct skl_bind *bind, size_t p)
+{
+    const float *q0 = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p];
+    const float *D = dqs + SKL_DQ_FLOATS * bind->pair_bones[2 * p + 1];
+    const float d = (D[0] * q0[0] + D[2] * q0[2]) + (D[1] * q0[1] + D[3] * q0[3]);
+    return d < 0.0f ? -1.0f : 1.0f;
+}
