@@ -59,6 +59,9 @@ bench_check bench_check_deform(const bench_mesh *mesh, int method, const float *
                                const float *normals, size_t n_samples);
 
 double bench_now(void); /* seconds, monotonic */
+/* CPU seconds of the calling thread: where the timed work runs on that thread alone (1-thread contexts, the 1-thread
+ * stream), time the machine gave to other processes is not counted. */
+double bench_thread_cpu(void);
 void *bench_alloc(size_t bytes); /* 64-byte aligned, zeroed (pages touched); exits on failure */
 
 /* splitmix64: small, fixed-seed, reproducible everywhere. */

@@ -70,6 +70,7 @@ typedef struct result {
     unsigned simd; /* what the context reported */
     double median_ms, min_ms;
     double stream_plain_ms, stream_nt_ms; /* the stream's two variants (medians; 0: not timed) */
+    double cpu_ms;                        /* 1 thread: median CPU time of the calling thread (else 0) */
     size_t bytes_read, bytes_written;
 } result;
 
@@ -343,7 +344,7 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
     for (int lv = 0; lv < g_n_levels; lv++)
         for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++)
             kinds[n_cases] = method, level[n_cases++] = lv;
-    static double t[MAX_CASES][MAX_RUNS];
+    static double t[MAX_CASES][MAX_RUNS], tc[MAX_CASES][MAX_RUNS];
     int order[MAX_CASES];
     for (int c = 0; c < n_cases; c++)
         order[c] = c;
@@ -353,6 +354,7 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
         bench_shuffle(order, n_cases, &rng); /* no case always follows the same neighbour */
         for (int oc = 0; oc < n_cases; oc++) {
             const int c = order[oc];
+            const double c0 = bench_thread_cpu();
             double t0 = bench_now();
             if (kinds[c] == KIND_STREAM || kinds[c] == KIND_STREAM_NT)
                 bench_stream_run(s, kinds[c] == KIND_STREAM_NT);
@@ -361,15 +363,17 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
             else
                 deform_or_die(ctx[level[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
             double dt = 1e3 * (bench_now() - t0);
-            if (r >= 0)
+            if (r >= 0) {
                 t[c][r] = dt;
+                tc[c][r] = 1e3 * (bench_thread_cpu() - c0);
+            }
         }
     }
-    double stream_ms[2], stream_min[2];
+    double stream_ms[2], stream_min[2], stream_cpu[2];
     for (int c = 0; c < n_cases; c++) {
-        const double mn = min_of(t[c], runs), md = median(t[c], runs);
+        const double mn = min_of(t[c], runs), md = median(t[c], runs), cpu = threads == 1 ? median(tc[c], runs) : 0.0;
         if (c < 2) {
-            stream_ms[c] = md, stream_min[c] = mn;
+            stream_ms[c] = md, stream_min[c] = mn, stream_cpu[c] = cpu;
             continue;
         }
         result *res = &g_results[g_n_results++];
@@ -379,6 +383,7 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
         res->stream_plain_ms = res->stream_nt_ms = 0.0;
         res->min_ms = mn;
         res->median_ms = md;
+        res->cpu_ms = cpu;
         res->bytes_read = bytes_read, res->bytes_written = bytes_written;
     }
     /* the limit: the faster stream variant (non-temporal stores only where the CPU has them) */
@@ -391,6 +396,8 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
     res->min_ms = stream_min[nt] < stream_min[!nt] || !bench_stream_has_nontemporal(s) ? stream_min[nt] : stream_min[!nt];
     res->stream_plain_ms = stream_ms[0];
     res->stream_nt_ms = bench_stream_has_nontemporal(s) ? stream_ms[1] : 0.0;
+    /* CPU time: the faster variant by its CPU time (1 thread) */
+    res->cpu_ms = bench_stream_has_nontemporal(s) && stream_cpu[1] < stream_cpu[0] ? stream_cpu[1] : stream_cpu[0];
     res->bytes_read = bytes_read, res->bytes_written = bytes_written;
     bench_stream_destroy(s);
     free(pos);
@@ -523,6 +530,9 @@ static void write_json(const char *path, const options *o, const mesh_info *mesh
         if (r->kind == KIND_STREAM)
             fprintf(f, ", \"stream_plain_ms\": %.4f, \"stream_nontemporal_ms\": %.4f", r->stream_plain_ms,
                     r->stream_nt_ms);
+        if (r->threads == 1)
+            fprintf(f, ", \"thread_cpu_ms\": %.4f, \"fraction_of_stream_cpu\": %.4f", r->cpu_ms,
+                    st->cpu_ms / r->cpu_ms);
         fprintf(f, "}%s\n", i + 1 < g_n_results ? "," : "");
     }
     fprintf(f, "  ],\n  \"checks\": [\n");
@@ -617,6 +627,22 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                 fprintf(f, "| %s | %u | %.2f | %.2f | %.2f |\n", outputs_name(nr), th, d->median_ms, ds->median_ms,
                         d->median_ms / ds->median_ms);
             }
+        if (o->threads[0] == 1) {
+            fprintf(f, "\n1 thread by the CPU time of the calling thread, which does all of the work there (time the "
+                       "machine gave to other processes is not counted): medians, ms.\n\n| outputs | kernels | LBS | "
+                       "LBS of stream | DQS | DQS of stream | DQS strongest rule | stream |\n|---|---|---|---|---|---|---|---|\n");
+            for (int nr = 0; nr < 2; nr++)
+                for (int lv = 0; lv < g_n_levels; lv++) {
+                    const result *l = find(mi, nr, 1, lv, SKL_METHOD_LBS), *d = find(mi, nr, 1, lv, SKL_METHOD_DQS),
+                                 *s = find(mi, nr, 1, lv, KIND_STREAM), *ds = find(mi, nr, 1, 0, KIND_DQS_STRONGEST);
+                    fprintf(f, "| %s | %s | %.2f | %.2f | %.2f | %.2f | ", outputs_name(nr), simd_name(l->simd),
+                            l->cpu_ms, s->cpu_ms / l->cpu_ms, d->cpu_ms, s->cpu_ms / d->cpu_ms);
+                    if (lv == 0)
+                        fprintf(f, "%.2f | %.2f |\n", ds->cpu_ms, s->cpu_ms);
+                    else
+                        fprintf(f, " | %.2f |\n", s->cpu_ms);
+                }
+        }
     }
     fprintf(f, "\n## Best round of %d (the least disturbed by other load; the targets use the medians above)\n\n"
                "| mesh | outputs | threads | kernels | LBS ms | LBS of stream | DQS ms | DQS of stream | DQS/LBS | "
