@@ -4,6 +4,8 @@
 #   bench/run.sh kernel     only the kernel benchmark   (-> build/bench/kernel.json, kernel.md)
 #   bench/run.sh blender    only the Blender benchmark  (-> build/bench/blender-VERSION.json, .md)
 #   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
+#   bench/run.sh flags      the block kernels per build of the library: -O2 (shipped), -O3, and both with
+#                           -march=native (-> build/bench/flags.txt, flags.md)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
 # Needs build/lib/libskinlab.so and build/skinlab/ (./build.sh makes both). Exits non-zero if any part failed,
 # after running the others.
@@ -38,11 +40,49 @@ blender_all() {
   return $rc
 }
 
+# One library a variant in build/bench/flags/NAME/lib, the same bench_flags loaded against each (LD_LIBRARY_PATH
+# comes before its RUNPATH), the variants interleaved over ROUNDS rounds; each case's figure is the median over the
+# rounds of its per-round median (the calling thread's CPU time, 1 thread).
+flags() {
+  local rounds=3 v f name
+  local -a variants=("O2:-O2" "O3:-O3" "O2-native:-O2 -march=native" "O3-native:-O3 -march=native")
+  make -s -C bench/kernel -j2 "$PWD/$OUT/bench_flags" || return 1
+  for v in "${variants[@]}"; do
+    name=${v%%:*} f=${v#*:}
+    make -s -C csrc -j2 lib BUILD="$PWD/$OUT/flags/$name" "CFLAGS_LIB=\$(BASE) $f" || return 1
+  done
+  : > "$OUT/flags.txt"
+  for ((r = 0; r < rounds; r++)); do
+    for v in "${variants[@]}"; do
+      name=${v%%:*}
+      LD_LIBRARY_PATH="$PWD/$OUT/flags/$name/lib" "$OUT/bench_flags" "$@" "$name" >> "$OUT/flags.txt" || return 1
+    done
+  done
+  {
+    echo "# Block kernels by build flags"
+    echo
+    echo "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2-), $(date -u +%Y-%m-%dT%H:%M:%SZ), load average $(cut -d' ' -f1 /proc/loadavg)."
+    echo "Tree mesh, 1 thread, CPU time of the calling thread (ms), median of $rounds interleaved rounds; the AVX2 rows are"
+    echo "the AVX2 kernels (SKL_CONTEXT_FORCE_AVX2) on this CPU. Ratio: the variant's time over -O2's."
+    echo
+    echo "| method | outputs | kernels | O2 ms | O3 | O2 -march=native | O3 -march=native |"
+    echo "|---|---|---|---|---|---|---|"
+    awk '{k=$2" "$3" "$4; v[k" "$1]=v[k" "$1]" "$5; keys[k]=1}
+      function med(s,   a, n, i, j, t) { n = split(s, a, " "); for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++)
+        if (a[j] + 0 < a[i] + 0) { t = a[i]; a[i] = a[j]; a[j] = t }; return a[int((n + 1) / 2)] }
+      END { for (k in keys) { b = med(v[k" O2"]); split(k, p, " ");
+        printf "| %s | %s | %s | %.2f | %.2f | %.2f | %.2f |\n", p[1], p[2], p[3], b, med(v[k" O3"]) / b,
+          med(v[k" O2-native"]) / b, med(v[k" O3-native"]) / b } }' "$OUT/flags.txt" | sort
+  } > "$OUT/flags.md"
+  cat "$OUT/flags.md"
+}
+
 case "$what" in
   all) kernel "$@" || status=1; blender_all || status=1 ;;
   kernel) kernel "$@" || status=1 ;;
   blender) blender_all || status=1 ;;
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods] [kernel options]" >&2; exit 2 ;;
+  flags) flags "$@" || status=1 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags] [options]" >&2; exit 2 ;;
 esac
 exit $status

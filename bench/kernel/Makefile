@@ -15,10 +15,12 @@ SRCS := main.c mesh.c stream.c check.c
 OBJS := $(SRCS:%.c=$(OBJ)/%.o)
 # bench_methods (BLEND, COR and the COR precompute): its own main, the shared mesh and stream code.
 METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
+# bench_flags (the block kernels per library build; bench/run.sh flags)
+FLAGS_OBJS := $(OBJ)/flags.o $(OBJ)/mesh.o
 
 .PHONY: all objects clean FORCE
-all: $(OUT)/bench_kernel $(OUT)/bench_methods
-objects: $(OBJS) $(OBJ)/methods.o
+all: $(OUT)/bench_kernel $(OUT)/bench_methods $(OUT)/bench_flags
+objects: $(OBJS) $(OBJ)/methods.o $(OBJ)/flags.o
 
 $(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
 	$(CC) $(ALL_CFLAGS) -DBENCH_CFLAGS='"$(CC) $(ALL_CFLAGS)"' -c $< -o $@
@@ -29,6 +31,9 @@ $(OUT)/bench_kernel: $(OBJS) $(LIBDIR)/libskinlab.so FORCE
 
 $(OUT)/bench_methods: $(METHODS_OBJS) $(LIBDIR)/libskinlab.so FORCE
 	$(CC) $(ALL_CFLAGS) -o $@ $(METHODS_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
+
+$(OUT)/bench_flags: $(FLAGS_OBJS) $(LIBDIR)/libskinlab.so FORCE
+	$(CC) $(ALL_CFLAGS) -o $@ $(FLAGS_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
 
 $(OBJ):
 	mkdir -p $@

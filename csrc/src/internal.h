@@ -100,7 +100,7 @@ typedef struct skl_block_entry {
     uint16_t bone;
     uint16_t pair;      /* uniform blocks: the pair (strongest, bone), for its pre-signed dual quaternion */
     uint16_t strong;    /* lanes (bit l) whose strongest bone this is */
-    uint16_t lanes;     /* lanes (bit l) with a nonzero weight: the 8-lane kernels skip a half without any */
+    uint16_t lanes;     /* lanes (bit l) with a nonzero weight: NEON skips a quarter block without any */
 } skl_block_entry;
 
 /* What one kernel call needs; the per-bone tables live in the context, computed for this pose. */

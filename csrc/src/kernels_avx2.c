@@ -178,9 +178,10 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
 
 /* ---- LBS and DQS on the shared-bone blocks (blocks.c), 8 lanes at a time: a block of 16 vertices as two halves.
  * As in kernels_avx512.c, an entry (one bone of the block) costs one FMA per matrix value (12 for LBS, 8 for DQS) for
- * 8 vertices, the value broadcast from the per-call table, instead of a bone's matrix loaded per vertex and slot; an
- * entry without weight in a half is skipped. Then the 8 vertices are transformed as structure of arrays. Chunks left
- * in the slot layout take the per-slot code above. */
+ * 8 vertices, the value broadcast from the per-call table, instead of a bone's matrix loaded per vertex and slot.
+ * An entry without weight in a half is not skipped: the test's mispredicted branches cost more than its zeros (5-10%
+ * slower, measured with bench_flags). Then the 8 vertices are transformed as structure of arrays. Chunks left in the
+ * slot layout take the per-slot code above. */
 
 typedef struct half_ref {
     const skl_block *B;
@@ -205,7 +206,6 @@ AVX2_INLINE __m256 lane_mask(unsigned bits) {
 AVX2_INLINE void lbs_blend8(const skl_kernel_args *a, const half_ref *r, __m256 m[12]) {
     _Pragma("GCC unroll 16") for (int e = 0; e < 12; e++) m[e] = _mm256_setzero_ps();
     for (size_t u = 0; u < r->B->n; u++) {
-        if (!half_bits(r->E[u].lanes, r->h)) continue;
         const float *M = a->mats + SKL_MAT_FLOATS * r->E[u].bone;
         const __m256 w = _mm256_load_ps(r->W + SKL_BLOCK * u);
         _Pragma("GCC unroll 16") for (int col = 0; col < 4; col++)
@@ -222,7 +222,6 @@ AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 a
     const skl_block_entry *E = r->E;
     if (r->B->uniform) {
         for (size_t u = 0; u < r->B->n; u++) {
-            if (!half_bits(E[u].lanes, r->h)) continue;
             const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
             const __m256 w = _mm256_load_ps(r->W + SKL_BLOCK * u);
             _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
@@ -241,7 +240,6 @@ AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 a
     }
     const __m256 neg0 = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
     for (size_t u = 0; u < r->B->n; u++) {
-        if (!half_bits(E[u].lanes, r->h)) continue;
         const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
         __m256 d[8];
         _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) d[e] = _mm256_broadcast_ss(D + e);
