@@ -4,8 +4,8 @@
 #   bench/run.sh kernel     only the kernel benchmark   (-> build/bench/kernel.json, kernel.md)
 #   bench/run.sh blender    only the Blender benchmark  (-> build/bench/blender-VERSION.json, .md)
 #   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
-#   bench/run.sh flags      the block kernels per build of the library: -O2 (shipped), -O3, and both with
-#                           -march=native (-> build/bench/flags.txt, flags.md)
+#   bench/run.sh flags      the block kernels per build of the library: -O2, -O3, each with -march=native, and
+#                           csrc/Makefile's own flags (-> build/bench/flags.txt, flags.md)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
 # Needs build/lib/libskinlab.so and build/skinlab/ (./build.sh makes both). Exits non-zero if any part failed,
 # after running the others.
@@ -45,11 +45,15 @@ blender_all() {
 # rounds of its per-round median (the calling thread's CPU time, 1 thread).
 flags() {
   local rounds=3 v f name
-  local -a variants=("O2:-O2" "O3:-O3" "O2-native:-O2 -march=native" "O3-native:-O3 -march=native")
+  local -a variants=("O2:-O2" "O3:-O3" "O2-native:-O2 -march=native" "O3-native:-O3 -march=native" "shipped:")
   make -s -C bench/kernel -j2 "$PWD/$OUT/bench_flags" || return 1
   for v in "${variants[@]}"; do
     name=${v%%:*} f=${v#*:}
-    make -s -C csrc -j2 lib BUILD="$PWD/$OUT/flags/$name" "CFLAGS_LIB=\$(BASE) $f" || return 1
+    if [ "$name" = shipped ]; then  # the Makefile's own flags (its per-file choices included)
+      make -s -C csrc -j2 lib BUILD="$PWD/$OUT/flags/$name" || return 1
+    else  # one set of flags for every file
+      make -s -C csrc -j2 lib BUILD="$PWD/$OUT/flags/$name" "CFLAGS_LIB=\$(BASE) $f" OPT_kernels_avx2= || return 1
+    fi
   done
   : > "$OUT/flags.txt"
   for ((r = 0; r < rounds; r++)); do
@@ -65,14 +69,14 @@ flags() {
     echo "Tree mesh, 1 thread, CPU time of the calling thread (ms), median of $rounds interleaved rounds; the AVX2 rows are"
     echo "the AVX2 kernels (SKL_CONTEXT_FORCE_AVX2) on this CPU. Ratio: the variant's time over -O2's."
     echo
-    echo "| method | outputs | kernels | O2 ms | O3 | O2 -march=native | O3 -march=native |"
-    echo "|---|---|---|---|---|---|---|"
+    echo "| method | outputs | kernels | O2 ms | O3 | O2 -march=native | O3 -march=native | shipped (csrc/Makefile) |"
+    echo "|---|---|---|---|---|---|---|---|"
     awk '{k=$2" "$3" "$4; v[k" "$1]=v[k" "$1]" "$5; keys[k]=1}
       function med(s,   a, n, i, j, t) { n = split(s, a, " "); for (i = 1; i <= n; i++) for (j = i + 1; j <= n; j++)
         if (a[j] + 0 < a[i] + 0) { t = a[i]; a[i] = a[j]; a[j] = t }; return a[int((n + 1) / 2)] }
       END { for (k in keys) { b = med(v[k" O2"]); split(k, p, " ");
-        printf "| %s | %s | %s | %.2f | %.2f | %.2f | %.2f |\n", p[1], p[2], p[3], b, med(v[k" O3"]) / b,
-          med(v[k" O2-native"]) / b, med(v[k" O3-native"]) / b } }' "$OUT/flags.txt" | sort
+        printf "| %s | %s | %s | %.2f | %.2f | %.2f | %.2f | %.2f |\n", p[1], p[2], p[3], b, med(v[k" O3"]) / b,
+          med(v[k" O2-native"]) / b, med(v[k" O3-native"]) / b, med(v[k" shipped"]) / b } }' "$OUT/flags.txt" | sort
   } > "$OUT/flags.md"
   cat "$OUT/flags.md"
 }

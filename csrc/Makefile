@@ -14,6 +14,10 @@ CLANG ?= clang
 WARN := -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror
 BASE := -std=c11 -D_POSIX_C_SOURCE=200809L -fPIC -fvisibility=hidden -pthread -I$(INC) $(WARN)
 CFLAGS_LIB := $(BASE) -O2
+# Per file, after the flags above (bench/run.sh flags measured the block kernels built each way): the AVX2 kernels
+# ran 10-18% faster at -O3, the AVX-512 ones 5-23% slower, so only kernels_avx2.c is built at -O3. Every build of
+# the library (this one and the cross builds below) takes these.
+OPT_kernels_avx2 := -O3
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 LIBS := -lm -pthread
 
@@ -40,7 +44,7 @@ fuzz: $(BUILD)/tests/fuzz_skinlab
 
 $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_LIB) -c $< -o $@
+	$(CC) $(CFLAGS_LIB) $(OPT_$(basename $(notdir $<))) -c $< -o $@
 
 $(LIB): $(OBJ)
 	@mkdir -p $(dir $@)
@@ -141,7 +145,7 @@ define PLATFORM_RULES
 $(1)_OBJ := $$(patsubst $(SRC)/%.c,$(DIST)/obj/$(1)/%.o,$(SOURCES))
 $(DIST)/obj/$(1)/%.o: $(SRC)/%.c $(HEADERS)
 	@mkdir -p $$(dir $$@)
-	$$($(1)_CC) $$($(1)_CFLAGS) -c $$< -o $$@
+	$$($(1)_CC) $$($(1)_CFLAGS) $$(OPT_$$(basename $$(notdir $$<))) -c $$< -o $$@
 $(DIST)/$(1)/$$($(1)_LIB): $$($(1)_OBJ)
 	@mkdir -p $$(dir $$@)
 	$$($(1)_LINK) -o $$@ $$($(1)_OBJ)

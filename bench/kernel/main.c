@@ -33,7 +33,7 @@
 #define MAX_RUNS 101
 #define MAX_THREADS 8 /* thread counts, not threads */
 #define MAX_LEVELS 3  /* SIMD levels timed: default, forced AVX2 (only where the default is AVX-512), forced scalar */
-#define MAX_CASES (3 + 2 * MAX_LEVELS)
+#define MAX_CASES (5 + 2 * MAX_LEVELS)
 #define N_POSES 4
 #define WARMUP 2
 #define SEED ((uint64_t)0x5EED2026u)
@@ -50,7 +50,9 @@ typedef struct options {
 } options;
 
 /* else an skl_method; KIND_STREAM's result is the faster of the two stream variants */
-enum { KIND_STREAM = -1, KIND_STREAM_NT = -2, KIND_DQS_STRONGEST = -3 };
+/* KIND_DQS_WIDE*: DQS under the wide poses (each bone's rotation doubled: up to 180 degrees, so many vertices' bones
+ * lie more than 180 degrees apart and the two sign rules part there), Blender's rule and the strongest rule */
+enum { KIND_STREAM = -1, KIND_STREAM_NT = -2, KIND_DQS_STRONGEST = -3, KIND_DQS_WIDE = -4, KIND_DQS_WIDE_STRONGEST = -5 };
 
 /* The SIMD levels timed, decided at run time from the default context: level 0 is the default (flags 0), the
  * others forced. The stream is timed once a group and belongs to no level. */
@@ -340,7 +342,17 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
     }
     /* DQS on the default kernels once more with the strongest-influence sign rule (ABI 2's), beside the default rule
      * (Blender's) */
-    int kinds[MAX_CASES] = {KIND_STREAM, KIND_STREAM_NT, KIND_DQS_STRONGEST}, level[MAX_CASES] = {0}, n_cases = 3;
+    int kinds[MAX_CASES] = {KIND_STREAM, KIND_STREAM_NT, KIND_DQS_STRONGEST, KIND_DQS_WIDE, KIND_DQS_WIDE_STRONGEST};
+    int level[MAX_CASES] = {0}, n_cases = 5;
+    float *wide = bench_alloc(12 * m->n_bones * N_POSES * sizeof(float));
+    for (size_t i = 0; i < m->n_bones * N_POSES; i++) { /* M M: the rotation twice, t' = R t + t */
+        const float *a = poses + 12 * i;
+        float *o = wide + 12 * i;
+        for (int r = 0; r < 3; r++)
+            for (int col = 0; col < 4; col++)
+                o[4 * r + col] = a[4 * r] * a[col] + a[4 * r + 1] * a[4 + col] + a[4 * r + 2] * a[8 + col] +
+                                 (col == 3 ? a[4 * r + 3] : 0.0f);
+    }
     for (int lv = 0; lv < g_n_levels; lv++)
         for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++)
             kinds[n_cases] = method, level[n_cases++] = lv;
@@ -360,6 +372,9 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
                 bench_stream_run(s, kinds[c] == KIND_STREAM_NT);
             else if (kinds[c] == KIND_DQS_STRONGEST)
                 deform_or_die(ctx[0], strongest, SKL_METHOD_DQS, mtx, m->n_bones, pos, nrm, n);
+            else if (kinds[c] == KIND_DQS_WIDE || kinds[c] == KIND_DQS_WIDE_STRONGEST)
+                deform_or_die(ctx[0], kinds[c] == KIND_DQS_WIDE ? b : strongest, SKL_METHOD_DQS,
+                              wide + (mtx - poses), m->n_bones, pos, nrm, n);
             else
                 deform_or_die(ctx[level[c]], b, kinds[c], mtx, m->n_bones, pos, nrm, n);
             double dt = 1e3 * (bench_now() - t0);
@@ -402,6 +417,7 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
     bench_stream_destroy(s);
     free(pos);
     free(nrm);
+    free(wide);
 }
 
 /* level: an index into g_levels; ignored for the stream. */
@@ -423,7 +439,12 @@ static const char *simd_name(unsigned simd)
 }
 static const char *kind_name(int kind)
 {
-    return kind == KIND_STREAM ? "stream" : kind == SKL_METHOD_LBS ? "LBS" : kind == KIND_DQS_STRONGEST ? "DQS strongest" : "DQS";
+    return kind == KIND_STREAM               ? "stream"
+           : kind == SKL_METHOD_LBS          ? "LBS"
+           : kind == KIND_DQS_STRONGEST      ? "DQS strongest"
+           : kind == KIND_DQS_WIDE           ? "DQS wide poses"
+           : kind == KIND_DQS_WIDE_STRONGEST ? "DQS wide poses strongest"
+                                             : "DQS";
 }
 
 typedef struct target_row {
@@ -619,28 +640,36 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                 }
         fprintf(f, "\nDQS sign rule, default kernels: Blender's (the default, `SKL_DQ_SIGN_BLENDER`) against the "
                    "strongest influence's (`SKL_DQ_SIGN_STRONGEST`, ABI 2's only rule).\n\n| outputs | threads | "
-                   "DQS Blender's rule ms | DQS strongest rule ms | Blender's / strongest |\n|---|---|---|---|---|\n");
+                   "DQS Blender's rule ms | DQS strongest rule ms | Blender's / strongest | wide poses: Blender's "
+                   "ms | strongest ms | Blender's / strongest |\n|---|---|---|---|---|---|---|---|\n");
         for (int nr = 0; nr < 2; nr++)
             for (int ti = 0; ti < o->n_threads; ti++) {
                 unsigned th = o->threads[ti];
                 const result *d = find(mi, nr, th, 0, SKL_METHOD_DQS), *ds = find(mi, nr, th, 0, KIND_DQS_STRONGEST);
-                fprintf(f, "| %s | %u | %.2f | %.2f | %.2f |\n", outputs_name(nr), th, d->median_ms, ds->median_ms,
-                        d->median_ms / ds->median_ms);
+                const result *w = find(mi, nr, th, 0, KIND_DQS_WIDE), *ws = find(mi, nr, th, 0, KIND_DQS_WIDE_STRONGEST);
+                fprintf(f, "| %s | %u | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n", outputs_name(nr), th,
+                        d->median_ms, ds->median_ms, d->median_ms / ds->median_ms, w->median_ms, ws->median_ms,
+                        w->median_ms / ws->median_ms);
             }
+        fprintf(f, "\nWide poses: each bone's rotation applied twice (up to 180 degrees), so that many vertices' bones "
+                   "lie more than 180 degrees apart; there Blender's rule runs the scalar kernel on the chunks where "
+                   "the rules can part.\n");
         if (o->threads[0] == 1) {
             fprintf(f, "\n1 thread by the CPU time of the calling thread, which does all of the work there (time the "
                        "machine gave to other processes is not counted): medians, ms.\n\n| outputs | kernels | LBS | "
-                       "LBS of stream | DQS | DQS of stream | DQS strongest rule | stream |\n|---|---|---|---|---|---|---|---|\n");
+                       "LBS of stream | DQS | DQS of stream | DQS strongest rule | wide poses: Blender's / strongest | "
+                       "stream |\n|---|---|---|---|---|---|---|---|---|\n");
             for (int nr = 0; nr < 2; nr++)
                 for (int lv = 0; lv < g_n_levels; lv++) {
                     const result *l = find(mi, nr, 1, lv, SKL_METHOD_LBS), *d = find(mi, nr, 1, lv, SKL_METHOD_DQS),
                                  *s = find(mi, nr, 1, lv, KIND_STREAM), *ds = find(mi, nr, 1, 0, KIND_DQS_STRONGEST);
                     fprintf(f, "| %s | %s | %.2f | %.2f | %.2f | %.2f | ", outputs_name(nr), simd_name(l->simd),
                             l->cpu_ms, s->cpu_ms / l->cpu_ms, d->cpu_ms, s->cpu_ms / d->cpu_ms);
+                    const result *w = find(mi, nr, 1, 0, KIND_DQS_WIDE), *ws = find(mi, nr, 1, 0, KIND_DQS_WIDE_STRONGEST);
                     if (lv == 0)
-                        fprintf(f, "%.2f | %.2f |\n", ds->cpu_ms, s->cpu_ms);
+                        fprintf(f, "%.2f | %.2f / %.2f | %.2f |\n", ds->cpu_ms, w->cpu_ms, ws->cpu_ms, s->cpu_ms);
                     else
-                        fprintf(f, " | %.2f |\n", s->cpu_ms);
+                        fprintf(f, " | | %.2f |\n", s->cpu_ms);
                 }
         }
     }

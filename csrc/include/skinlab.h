@@ -147,9 +147,10 @@ typedef struct skl_bind_options {
  *   keeps. Equal to Blender's result wherever Blender's own float sums make the same choices.
  * - SKL_DQ_SIGN_STRONGEST: each compared with the vertex's strongest influence (ties: the lower bone index); does
  *   not depend on the influences' order.
- * The two agree on every vertex whose bones' rotations lie within one half of quaternion space (no two of them
- * more than 180 degrees apart, after each bone's free choice of q or -q), which is most vertices of most poses;
- * there the results are bitwise the same. Where they part, SKL_DQ_SIGN_BLENDER costs more (measured in bench/). */
+ * The two agree on every vertex whose bones' quaternions can be signed to lie in one half of quaternion space, with
+ * room (every pair's signed dot above 1e-3, about 0.1 degree of rotation short of 180 degrees apart): most vertices
+ * of most poses. There the results are bitwise the same. A per-call test finds the 64-vertex chunks where the rules
+ * may part, and only those run the portable kernel under SKL_DQ_SIGN_BLENDER (bench/run.sh kernel measures both). */
 #define SKL_DQ_SIGN_BLENDER 0u
 #define SKL_DQ_SIGN_STRONGEST 1u
 
