@@ -182,6 +182,12 @@ static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int meth
     }
     const int t = skl_sign_test(ctx->suspect, ctx->sigma, ctx->dqs, b);
     if (t == 0) return fn;
+    if (fn == kernels[K_DQS][SKL_SIMD_AVX512][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX512][nrm]) {
+        /* the AVX-512 DQS and BLEND kernels sign by Blender's rule themselves, on the chunks that need it */
+        s->fast.base.sign_suspect = ctx->suspect;
+        s->fast.base.sign_all = t == 2;
+        return fn;
+    }
     s->slow = s->fast;
     s->slow.base.ordered = 1;
     const skl_kernel_fn dqs = pick(scaled ? K_DQS_SCALED : K_DQS, SKL_SIMD_SCALAR, nrm);
@@ -229,10 +235,11 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
         if (rc != SKL_OK) return rc;
     }
     if (method != SKL_METHOD_DQS) skl_pose_lbs(ctx->mats, m, n_bones);
-    skl_sign_args s = {{{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm, 0},
+    skl_sign_args s = {{{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm, 0,
+                         NULL, 0},
                         NULL, NULL},
                        NULL,
-                       {{NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0}, NULL, NULL},
+                       {{NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, 0}, NULL, NULL},
                        NULL,
                        NULL,
                        0,

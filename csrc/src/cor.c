@@ -456,7 +456,7 @@ static int32_t compute(skl_context *ctx, skl_bind *b, size_t n_tri, const uint32
     cen = skl_aligned_alloc((n_vec * sizeof(float) + 63u) & ~(size_t)63u);
     if (!ucen || !cen) goto oom;
 
-    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
+    cor_job job = {{b, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0, NULL, 0}, &s, ukeys, E, ne, uniq, nu, ucen, 1.0 / (sigma * sigma)};
     skl_pool_run(&ctx->pool, ctx->simd >= SKL_SIMD_AVX2 ? centre_tasks_avx2 : centre_tasks, &job.base, (nu + COR_UNIQ_PER_TASK - 1) / COR_UNIQ_PER_TASK);
 
     for (size_t v = 0; v < n; v++) {

@@ -29,10 +29,9 @@ uint64_t skl_sign_blender(const float *dqs, const float *w, const uint16_t *bo, 
         const float *D = dqs + SKL_DQ_FLOATS * bo[8 * j];
         /* add_weighted_dq_dq: dot_qtqt(dq, sum) < 0 flips; the first influence meets a zero sum, dot 0 */
         const float d = D[0] * s0 + D[1] * s1 + D[2] * s2 + D[3] * s3;
-        if (d < 0.0f) {
-            neg |= (uint64_t)1 << j;
-            wj = -wj;
-        }
+        const int flip = d < 0.0f; /* no branch: where the rules part, its outcome is a coin toss */
+        neg |= (uint64_t)flip << j;
+        wj = flip ? -wj : wj;
         s0 += wj * D[0];
         s1 += wj * D[1];
         s2 += wj * D[2];
@@ -87,7 +86,7 @@ static int vertex_agrees(const float *dqs, const float *w, const uint16_t *bo, s
 /* May the rules part on some vertex of chunk c? Only if the chunk holds two marked bones, and then a vertex holding
  * two of them fails the exact test. The answer depends on the chunk's own vertices only (the marks just skip the
  * test where it must pass), whatever else the bind holds. */
-static int chunk_differs(const skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c)
+int skl_sign_chunk_differs(const skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c)
 {
     const size_t k = b->chunk_k[c], nv = skl_chunk_vertices(b, c);
     if (k < 2) return 0;
@@ -113,12 +112,36 @@ void skl_sign_dispatch(const skl_kernel_args *a, size_t c0, size_t c1)
     size_t run = c0; /* first chunk of the current run of fast chunks */
     for (size_t c = c0; c < c1; c++) {
         if (s->blend && b->blend_chunk[c] == 0) continue;
-        if (!s->all && !chunk_differs(b, a->dqs, s->suspect, c)) continue;
+        if (!s->all && !skl_sign_chunk_differs(b, a->dqs, s->suspect, c)) continue;
         if (run < c) s->fast_fn(&s->fast.base, run, c);
         s->slow_fn(&s->slow.base, c, c + 1);
         run = c + 1;
     }
     if (run < c1) s->fast_fn(&s->fast.base, run, c1);
+}
+
+void skl_sign_block_masks(const skl_bind *b, const float *dqs, size_t c, size_t g, size_t n,
+                          const skl_block_entry *E, size_t m, uint16_t *neg)
+{
+    memset(neg, 0, m * sizeof *neg);
+    const size_t k = b->chunk_k[c], base = b->chunk_base[c];
+    const float *w = b->weights + base;
+    const uint16_t *bo = b->bones + base;
+    const uint8_t *ord = b->order + base;
+    for (size_t l = 0; l < n; l++) {
+        const size_t s0 = skl_slot(g + l, 0, k);
+        uint64_t mask = skl_sign_blender(dqs, w + s0, bo + s0, ord + s0, k);
+        while (mask) {
+            const unsigned j = (unsigned)__builtin_ctzll(mask);
+            mask &= mask - 1;
+            const uint16_t bone = bo[s0 + 8u * j];
+            for (size_t u = 0; u < m; u++) /* present: the block's entries are its lanes' bones */
+                if (E[u].bone == bone) {
+                    neg[u] = (uint16_t)(neg[u] | (1u << l));
+                    break;
+                }
+        }
+    }
 }
 
 /* ---- bind time ---- */

@@ -117,6 +117,11 @@ typedef struct skl_kernel_args {
     /* Scalar kernels: 1 = sign by Blender's rule (bind->order), 0 = against the strongest. The SIMD kernels always
      * sign against the strongest; context.c sends them only the chunks where both rules agree (dq_sign.c). */
     int ordered;
+    /* The AVX-512 DQS kernels under Blender's rule, where skl_sign_test found pairs that may part: the marked bones
+     * (sign_all: every chunk may part). Chunks that may part take per-lane sign masks (skl_sign_block_masks) on
+     * their blocks, or the scalar kernel where they have none. NULL: sign against the strongest. */
+    const uint8_t *sign_suspect;
+    int sign_all;
 } skl_kernel_args;
 
 typedef void (*skl_kernel_fn)(const skl_kernel_args *args, size_t chunk_begin, size_t chunk_end);
@@ -257,6 +262,12 @@ uint64_t skl_sign_blender(const float *dqs, const float *w, const uint16_t *bo, 
  * Blender's result bitwise), else 1 with suspect[] marking the bones of pairs that may differ, or 2: assume every
  * chunk may differ. */
 int skl_sign_test(uint8_t *suspect, int8_t *sigma, const float *dqs, const struct skl_bind *b);
+/* May the rules part on some vertex of chunk c (after skl_sign_test returned 1)? Depends on c's vertices only. */
+int skl_sign_chunk_differs(const struct skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c);
+/* Blender's rule on the lanes of one block (vertices g .. g+n-1 of chunk c, entries E[0..m)): bit l of neg[u] set
+ * where entry u's dual quaternion is negated for lane l (each lane signed against its own first influence). */
+void skl_sign_block_masks(const struct skl_bind *b, const float *dqs, size_t c, size_t g, size_t n,
+                          const struct skl_block_entry *E, size_t m, uint16_t *neg);
 /* Chunk by chunk: fast_fn where the rules agree, slow_fn (a scalar kernel with ordered = 1) elsewhere. */
 typedef struct skl_sign_args {
     skl_blend_args fast; /* first: the pool passes &fast.base */

@@ -177,12 +177,21 @@ AVX512_INLINE __m512 signed_weight(const float *D, const __m512 q0[4], __m512 w)
 }
 
 /* DQS: the blended dual quaternion of each lane (acc: real w x y z, dual w x y z), each entry signed against the
- * lane's strongest bone. */
-AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512 acc[8])
+ * lane's strongest bone, or by Blender's rule where neg is given (skl_sign_block_masks: the lanes to negate). */
+AVX512_INLINE void dq_blend(const skl_kernel_args *a, const block_ref *r, __m512 acc[8], const uint16_t *neg)
 {
     const __m512 zero = _mm512_setzero_ps();
     _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = zero;
     const skl_block_entry *E = r->E;
+    if (neg) {
+        const __m512 sign = _mm512_set1_ps(-0.0f);
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+            const __m512 w0 = _mm512_load_ps(r->W + SKL_BLOCK * u);
+            FMA_ROW(acc, 8, _mm512_mask_xor_ps(w0, (__mmask16)neg[u], w0, sign), D);
+        }
+        return;
+    }
     if (r->B->uniform) {
         /* one strongest bone for all lanes: each entry's pair is already signed against it */
         for (size_t u = 0; u < r->B->n; u++) {
@@ -318,7 +327,7 @@ AVX512_INLINE __m512 blend_factors(const skl_bind *b, const block_ref *r, size_t
 
 /* One block by one method, known at compile time where this is inlined (M_BLEND here means the mixed case). */
 AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const block_ref *r, const int method,
-                             const int with_normals, const __m512 f)
+                             const int with_normals, const __m512 f, const uint16_t *neg)
 {
     const skl_bind *b = a->bind;
     float *op = a->out_pos + 3 * r->v, *on = with_normals ? a->out_nrm + 3 * r->v : NULL;
@@ -368,7 +377,7 @@ AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const 
         }
     } else if (method == M_DQS) {
         __m512 q[8], o[3];
-        dq_blend(a, r, q);
+        dq_blend(a, r, q, neg);
         const __m512 inv2 = dq_inv2(q);
         dq_point(q, inv2, p, o);
         store16(P, op, r->n, o[0], o[1], o[2]);
@@ -382,7 +391,7 @@ AVX512_INLINE void one_block(const skl_kernel_args *a, const soa_perm *P, const 
         __m512 m[12], q[8], lp[3], dp[3], o[3];
         lbs_blend(a, r, m);
         lbs_point(m, p, lp);
-        dq_blend(a, r, q);
+        dq_blend(a, r, q, neg);
         const __m512 inv2 = dq_inv2(q);
         dq_point(q, inv2, p, dp);
         const __m512 gf = _mm512_sub_ps(_mm512_set1_ps(1.0f), f);
@@ -410,6 +419,22 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
     soa_perm_init(&P);
     for (size_t c = c0; c < c1; c++) {
         uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
+        /* DQS under Blender's rule: a chunk where the rules may part signs its lanes by masks, or, without blocks,
+         * runs the scalar kernel, which follows the rule itself */
+        const int blender = (method == M_DQS || (method == M_BLEND && b->blend_chunk[c] != 0)) && a->sign_suspect &&
+                            (a->sign_all || skl_sign_chunk_differs(b, a->dqs, a->sign_suspect, c));
+        if (blender && blk == SKL_NO_BLOCK) {
+            skl_blend_args t = {*a, NULL, NULL};
+            t.base.ordered = 1;
+            if (method == M_DQS) {
+                (with_normals ? skl_dqs_n_scalar : skl_dqs_scalar)(&t.base, c, c + 1);
+            } else { /* a is a skl_blend_args; BLEND from the scalar kernels */
+                t.lbs = with_normals ? skl_lbs_n_scalar : skl_lbs_scalar;
+                t.dqs = with_normals ? skl_dqs_n_scalar : skl_dqs_scalar;
+                skl_blend_chunks(&t.base, c, c + 1);
+            }
+            continue;
+        }
         if (blk == SKL_NO_BLOCK) {
             if (method == M_LBS) (with_normals ? skl_lbs_n_avx2 : skl_lbs_avx2)(a, c, c + 1);
             else if (method == M_DQS) (with_normals ? skl_dqs_n_avx2 : skl_dqs_avx2)(a, c, c + 1);
@@ -424,15 +449,21 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
             const block_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first, v0 + g,
                                  nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK};
             const __m512 zero = _mm512_setzero_ps();
+            uint16_t neg_[SKL_BLOCK * SKL_MAX_INFLUENCES];
+            const uint16_t *neg = NULL;
+            if (blender) {
+                skl_sign_block_masks(b, a->dqs, c, g, r.n, r.E, B->n, neg_);
+                neg = neg_;
+            }
             if (method != M_BLEND) {
-                one_block(a, &P, &r, method, with_normals, zero);
+                one_block(a, &P, &r, method, with_normals, zero, neg);
                 continue;
             }
             int part;
             const __m512 f = blend_factors(b, &r, blk, &part);
-            if (part == 0) one_block(a, &P, &r, M_LBS, with_normals, zero);
-            else if (part == 1) one_block(a, &P, &r, M_DQS, with_normals, zero);
-            else one_block(a, &P, &r, M_BLEND, with_normals, f);
+            if (part == 0) one_block(a, &P, &r, M_LBS, with_normals, zero, NULL);
+            else if (part == 1) one_block(a, &P, &r, M_DQS, with_normals, zero, neg);
+            else one_block(a, &P, &r, M_BLEND, with_normals, f, neg);
         }
     }
 }
