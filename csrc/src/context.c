@@ -182,8 +182,9 @@ static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int meth
     }
     const int t = skl_sign_test(ctx->suspect, ctx->sigma, ctx->dqs, b);
     if (t == 0) return fn;
-    if (fn == kernels[K_DQS][SKL_SIMD_AVX512][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX512][nrm]) {
-        /* the AVX-512 DQS and BLEND kernels sign by Blender's rule themselves, on the chunks that need it */
+    if (fn == kernels[K_DQS][SKL_SIMD_AVX512][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX512][nrm] ||
+        fn == kernels[K_DQS][SKL_SIMD_AVX2][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX2][nrm]) {
+        /* the AVX-512 and AVX2 DQS and BLEND kernels sign by Blender's rule themselves, on the chunks that need it */
         s->fast.base.sign_suspect = ctx->suspect;
         s->fast.base.sign_all = t == 2;
         return fn;

@@ -217,9 +217,20 @@ AVX2_INLINE void lbs_blend8(const skl_kernel_args *a, const half_ref *r, __m256 
 /* The blended dual quaternion of each lane (real w x y z, dual w x y z), each entry signed against the lane's
  * strongest bone: from the pair table where the whole block shares its strongest bone, else per lane, the dot summed
  * (0+2)+(1+3) as the other kernels do. */
-AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 acc[8]) {
+AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 acc[8], const uint16_t *neg) {
     _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
     const skl_block_entry *E = r->E;
+    if (neg) { /* Blender's rule: the lanes to negate, per entry (skl_sign_block_masks) */
+        const __m256 sign = _mm256_set1_ps(-0.0f);
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+            const __m256 w = _mm256_xor_ps(_mm256_load_ps(r->W + SKL_BLOCK * u),
+                                           _mm256_and_ps(lane_mask(half_bits(neg[u], r->h)), sign));
+            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
+                acc[e] = _mm256_fmadd_ps(w, _mm256_broadcast_ss(D + e), acc[e]);
+        }
+        return;
+    }
     if (r->B->uniform) {
         for (size_t u = 0; u < r->B->n; u++) {
             const float *D = a->pair_dqs + SKL_DQ_FLOATS * E[u].pair;
@@ -254,7 +265,7 @@ AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 a
 enum { B_LBS, B_DQS };
 
 AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more, const int method,
-                          const int with_normals) {
+                          const int with_normals, const uint16_t *neg) {
     const skl_bind *b = a->bind;
     __m256 px, py, pz, ox, oy, oz;
     load_soa3(b->rest_pos + 3 * r->v, &px, &py, &pz);
@@ -284,7 +295,7 @@ AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more,
         }
     } else {
         __m256 q[8];
-        dq_blend8(a, r, q);
+        dq_blend8(a, r, q, neg);
         const __m256 inv2 = dq_inv2_8(q[0], q[1], q[2], q[3]);
         dq_point8(q, inv2, px, py, pz, &ox, &oy, &oz);
         store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n, more);
@@ -301,6 +312,16 @@ AVX2_INLINE void run_blocks8(const skl_kernel_args *a, size_t c0, size_t c1, con
     const skl_bind *b = a->bind;
     for (size_t c = c0; c < c1; c++) {
         uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
+        /* DQS under Blender's rule (as kernels_avx512.c): where the rules may part, the blocks' lanes are signed by
+         * masks, and a chunk without blocks runs the scalar kernel, which follows the rule itself */
+        const int blender = method == B_DQS && a->sign_suspect &&
+                            (a->sign_all || skl_sign_chunk_differs(b, a->dqs, a->sign_suspect, c));
+        if (blender && blk == SKL_NO_BLOCK) {
+            skl_kernel_args t = *a;
+            t.ordered = 1;
+            (with_normals ? skl_dqs_n_scalar : skl_dqs_scalar)(&t, c, c + 1);
+            continue;
+        }
         if (blk == SKL_NO_BLOCK) {
             if (method == B_LBS) lbs_chunks(a, c, c + 1, with_normals);
             else dqs_chunks(a, c, c + 1, with_normals);
@@ -309,12 +330,16 @@ AVX2_INLINE void run_blocks8(const skl_kernel_args *a, size_t c0, size_t c1, con
         const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
         for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
             const skl_block *B = b->blocks + blk;
+            uint16_t neg_[SKL_BLOCK * SKL_MAX_INFLUENCES];
+            if (blender)
+                skl_sign_block_masks(b, a->dqs, c, g, nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK, b->entries + B->first,
+                                     B->n, neg_);
             for (unsigned h = 0; h < 2; h++) {
                 const size_t first = g + 8u * h;
                 if (first >= nv) break;
                 const half_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first + 8u * h,
                                     v0 + first, nv - first < 8 ? nv - first : 8, h};
-                one_half(a, &r, first + 8 < nv, method, with_normals);
+                one_half(a, &r, first + 8 < nv, method, with_normals, blender ? neg_ : NULL);
             }
         }
     }

@@ -313,6 +313,59 @@ AVX512_INLINE void dq_normal(const __m512 q[4], __m512 inv2, const __m512 nn[3],
     o[2] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx)), nz);
 }
 
+/* Blender's sign rule for the n lanes of a block (vertices g.. of chunk c), 16 vertices at once: skl_sign_blender's
+ * running sums, one a lane, with the same float operations in the same order (so the same choices), the caller's
+ * order read from bind->order. Out: neg[u] bit l where entry u is negated for lane l. */
+AVX512_INLINE void block_signs(const skl_kernel_args *a, size_t c, size_t g, size_t n, const block_ref *r, uint16_t *neg)
+{
+    const skl_bind *b = a->bind;
+    const size_t k = b->chunk_k[c], base = b->chunk_base[c], m = r->B->n;
+    const float *w = b->weights + base;
+    const uint16_t *bo = b->bones + base;
+    const uint8_t *ord = b->order + base;
+    for (size_t u = 0; u < m; u++) neg[u] = 0;
+    int32_t s0[16]; /* slot 0 of each lane */
+    for (size_t l = 0; l < 16; l++) s0[l] = (int32_t)skl_slot(g + (l < n ? l : 0), 0, k);
+    const __mmask16 valid = (__mmask16)(n >= 16 ? 0xFFFFu : (1u << n) - 1u);
+    /* the entries' bones, one a lane, for a lookup without branches (blocks of up to 16 entries; more: a search) */
+    int32_t eb[16];
+    for (size_t u = 0; u < 16; u++) eb[u] = u < m ? (int32_t)r->E[u].bone : -1;
+    const __m512i ebv = _mm512_loadu_si512((const void *)eb);
+    __m512 S[4];
+    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) S[e] = _mm512_setzero_ps();
+    for (size_t rr = 0; rr < k; rr++) {
+        int32_t slot[16], bone8[16];
+        for (size_t l = 0; l < 16; l++) {
+            slot[l] = s0[l] + 8 * (int32_t)ord[(size_t)s0[l] + 8 * rr];
+            bone8[l] = (int32_t)SKL_DQ_FLOATS * bo[slot[l]];
+        }
+        const __m512i si = _mm512_loadu_si512((const void *)slot), bi = _mm512_loadu_si512((const void *)bone8);
+        const __m512 wt = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), valid, si, w, 4);
+        __m512 D[4];
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            D[e] = _mm512_i32gather_ps(_mm512_add_epi32(bi, _mm512_set1_epi32(e)), a->dqs, 4);
+        const __m512 d = _mm512_add_ps(
+            _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(D[0], S[0]), _mm512_mul_ps(D[1], S[1])), _mm512_mul_ps(D[2], S[2])),
+            _mm512_mul_ps(D[3], S[3]));
+        const __mmask16 live = _mm512_cmp_ps_mask(wt, _mm512_setzero_ps(), _CMP_GT_OQ) & valid;
+        const __mmask16 flip = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_LT_OQ) & live;
+        const __m512 ws = _mm512_mask_xor_ps(wt, flip, wt, _mm512_set1_ps(-0.0f));
+        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
+            S[e] = _mm512_mask_add_ps(S[e], live, S[e], _mm512_mul_ps(ws, D[e]));
+        for (unsigned f = flip; f; f &= f - 1) {
+            const unsigned l = (unsigned)__builtin_ctz(f);
+            const uint16_t bone = bo[slot[l]];
+            size_t u = 0;
+            if (m <= 16) {
+                u = (size_t)__builtin_ctz(_mm512_cmpeq_epi32_mask(ebv, _mm512_set1_epi32(bone)));
+            } else {
+                while (r->E[u].bone != bone) u++; /* present: the block's entries are its lanes' bones */
+            }
+            neg[u] = (uint16_t)(neg[u] | (1u << l));
+        }
+    }
+}
+
 enum { M_LBS, M_DQS, M_BLEND, M_COR, M_DQS_SCALED };
 
 /* BLEND: the block's class from the bind (0: every factor 0, 1: every factor 1, 2: mixed), and for a mixed block
@@ -452,7 +505,7 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
             uint16_t neg_[SKL_BLOCK * SKL_MAX_INFLUENCES];
             const uint16_t *neg = NULL;
             if (blender) {
-                skl_sign_block_masks(b, a->dqs, c, g, r.n, r.E, B->n, neg_);
+                block_signs(a, c, g, r.n, &r, neg_);
                 neg = neg_;
             }
             if (method != M_BLEND) {

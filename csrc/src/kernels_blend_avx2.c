@@ -94,8 +94,14 @@ AVX2_INLINE void blend_chunks(const skl_kernel_args *a, size_t c0, size_t c1, co
     for (size_t c = c0; c < c1; c++) {
         const uint8_t cls = b->blend_chunk[c];
         if (cls == 0) ba->lbs(a, c, c + 1);
-        else if (cls == 1) ba->dqs(a, c, c + 1);
-        else blend_mixed(a, c, tab, with_normals);
+        else if (cls == 1) ba->dqs(a, c, c + 1); /* follows Blender's rule itself where a->sign_suspect says */
+        else if (a->sign_suspect && (a->sign_all || skl_sign_chunk_differs(b, a->dqs, a->sign_suspect, c))) {
+            /* a mixed chunk where the sign rules may part: BLEND from the scalar kernels, by Blender's rule */
+            skl_blend_args t = {*a, with_normals ? skl_lbs_n_scalar : skl_lbs_scalar,
+                                with_normals ? skl_dqs_n_scalar : skl_dqs_scalar};
+            t.base.ordered = 1;
+            skl_blend_chunks(&t.base, c, c + 1);
+        } else blend_mixed(a, c, tab, with_normals);
     }
 }
 
