@@ -150,7 +150,7 @@ typedef struct skl_bind_options {
  * The two agree on every vertex whose bones' quaternions can be signed to lie in one half of quaternion space, with
  * room (every pair's signed dot above 1e-3, about 0.1 degree of rotation short of 180 degrees apart): most vertices
  * of most poses. There the results are bitwise the same. A per-call test finds the 64-vertex chunks where the rules
- * may part, and only those run the portable kernel under SKL_DQ_SIGN_BLENDER (bench/run.sh kernel measures both). */
+ * may part; only those pay for SKL_DQ_SIGN_BLENDER's sequential choices (bench/run.sh kernel measures both rules). */
 #define SKL_DQ_SIGN_BLENDER 0u
 #define SKL_DQ_SIGN_STRONGEST 1u
 

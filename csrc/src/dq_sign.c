@@ -5,9 +5,11 @@
  * they agree, up to one sign for the whole vertex (which the result does not see), on every vertex whose bones can be
  * signed so that every pair of them has a dot product clearly above 0. A call tests that per pair of bones that share
  * a vertex: each bone takes a sign against its lowest co-occurring bone (a spanning forest), and a pair whose signed
- * dot is below SIGN_MARGIN marks both bones. Only a chunk with a vertex holding two marked bones can differ; it runs
- * the scalar kernel with Blender's rule, every other chunk the fast kernels. On those, Blender's signs are the
- * strongest rule's times one sign, so the output is bitwise the one the strongest rule gives. */
+ * dot is below SIGN_MARGIN marks both bones. Only a chunk with a vertex holding two marked bones can differ, and then
+ * only if one of its vertices fails the exact test (vertex_agrees). Such a chunk is signed by Blender's rule itself:
+ * per-lane masks on the blocks of the AVX-512 and AVX2 DQS and BLEND kernels, the scalar kernels elsewhere (through
+ * skl_sign_dispatch). Every other chunk runs the fast kernels unchanged: there Blender's signs are the strongest
+ * rule's times one sign, so the output is bitwise the one the strongest rule gives. */
 #include "internal.h"
 
 #include <stdlib.h>
