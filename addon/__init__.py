@@ -29,7 +29,7 @@ _MODULE_NAMES = (
     "ui.panel",
     "skin.driver",
     "io_pinocchio", "bake",
-    "turntable",
+    "turntable", "compare.live",
 )
 
 _modules = []

@@ -457,6 +457,40 @@ def render_images(out_dir):
     return made
 
 
+def live_view_section(compare, repeats=3):
+    """What the live difference view costs: CesiumMan's clip played frame by frame (scene.frame_set, the whole
+    update: pose, deform, attribute writes, the Geometry Nodes evaluation), with the view off and on."""
+    meshes, rig = load.load(CESIUM)
+    sk = methods.load_skinlab(required=True)
+    ob = max(meshes, key=lambda m: len(m.data.vertices))
+    sk.add(ob, method='DQS', armature=rig)
+    scene = bpy.context.scene
+    act = rig.animation_data.action if rig.animation_data else bpy.data.actions[0]
+    compare.compat.assign_action(rig, act)
+    f0, f1 = (int(v) for v in act.frame_range)
+    frames = list(range(f0, f1 + 1))
+    ms = {}
+    for on in (False, True, False):
+        ob.skinlab_difference.show = on
+        scene.frame_set(f0)
+        times = []
+        for _ in range(repeats):
+            for f in frames:
+                t0 = time.perf_counter()
+                scene.frame_set(f)
+                times.append(time.perf_counter() - t0)
+        ms.setdefault(on, []).append(1e3 * statistics.median(times))
+    off = min(ms[False])
+    return ['## The live difference view', '',
+            'Properties > Object > Skinlab > Difference colours the mesh, while posing and playing, by its distance '
+            'to a second method (here DQS shown, against LBS), at one scale stated in the panel; it costs one more '
+            'skinning a frame while on and nothing while off. Measured on CesiumMan (%d vertices), its clip\'s %d '
+            'frames played %d times each way with `scene.frame_set` (the whole update: pose, deform, attribute '
+            'writes and the Geometry Nodes evaluation), median ms a frame: view off %.2f, on %.2f (off again: '
+            '%.2f). The machine is shared: compare the two within this run.' % (
+                len(ob.data.vertices), len(frames), repeats, off, ms[True][0], max(ms[False])), '']
+
+
 def main(argv):
     p = argparse.ArgumentParser(prog='report.py')
     p.add_argument('--out', default=os.path.join(REPO, 'docs'), help='folder for comparison.md and img/')
@@ -518,7 +552,9 @@ def main(argv):
                'each other.', '']
         for fname, caption in imgs:
             md += ['![%s](img/%s)' % (caption, fname), '', '*%s*' % caption, '']
-    md += arm_md + characters_md(chars) + joints_md(joints)
+    live_md = live_view_section(compare)
+    print('report: live view done (%.1fs)' % (time.perf_counter() - t0))
+    md += arm_md + characters_md(chars) + joints_md(joints) + live_md
     md += ['## Rendering the comparison yourself', '',
            '- `./build.sh demo` (that is, `tools/demo.sh`): CesiumMan orbiting for 5 s at 24 fps (Skinlab LBS, DQS, '
            'Blender\'s Preserve Volume and the heat column) and its walk clip side by side, the arm twisting 0..180 '

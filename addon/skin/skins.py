@@ -216,6 +216,8 @@ class Skin:
                 self.out = array('f', bytes(4 * n))
             self.deform(obj, method, matrices, self.out)
             self.write(obj, self.out)
+            for hook in AFTER_WRITE:  # e.g. the live difference view (compare/live.py)
+                hook(self, obj, matrices, method, depsgraph)
         except SkinlabError as ex:
             self.status.set(str(ex), error=True)
             self.last = None
@@ -310,6 +312,11 @@ class Skin:
 
 
 # -- what every skin checks of its object ---------------------------------------------------------------------
+
+# Called by Skin.update after a skin wrote its positions: hook(skin, obj, matrices, method, depsgraph). A hook may
+# deform again with the same matrices (skin.deform) and write its own attributes; it raises SkinlabError only.
+AFTER_WRITE = []
+
 
 def is_render(depsgraph):
     return getattr(depsgraph, "mode", 'VIEWPORT') == 'RENDER'
