@@ -6,6 +6,8 @@
 #   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
 #   bench/run.sh flags      the block kernels per build of the library: -O2, -O3, each with -march=native, and
 #                           csrc/Makefile's own flags (-> build/bench/flags.txt, flags.md)
+#   bench/run.sh shot       one rig, many meshes, against the floor of the design (-> build/bench/shot-VERSION.json, .md);
+#                           extra arguments go to bench/blender/bench_shot.py (e.g. `bench/run.sh shot --shapes 200x5000`)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
 # Needs build/lib/libskinlab.so and build/skinlab/ (./build.sh makes both). Exits non-zero if any part failed,
 # after running the others.
@@ -24,7 +26,8 @@ kernel() {
 }
 
 blender_all() {
-  local found=0 name rc=0 ns=()
+  local script="${1:-bench/blender/bench_blender.py}" found=0 name rc=0 ns=()
+  [ $# -gt 0 ] && shift
   # A private mount namespace: blender-chroot.sh unmounts the repository when a run ends, and a neighbour's run
   # ending (another engineer's, say) must not pull it away from under ours.
   if unshare --mount --propagation private true 2>/dev/null; then ns=(unshare --mount --propagation private); fi
@@ -34,7 +37,7 @@ blender_all() {
     found=1
     echo "== Blender benchmark on $name"
     "${ns[@]}" tools/blender.sh run "$name" --background --factory-startup --python-exit-code 1 \
-      --python bench/blender/bench_blender.py -- --out "$PWD/$OUT" </dev/null || { echo "bench: Blender $name failed" >&2; rc=1; }
+      --python "$script" -- --out "$PWD/$OUT" "$@" </dev/null || { echo "bench: Blender $name failed" >&2; rc=1; }
   done < <(tools/blender.sh list)
   [ "$found" = 1 ] || { echo "bench: no Blender found (tools/blender.sh list)" >&2; rc=1; }
   return $rc
@@ -82,11 +85,12 @@ flags() {
 }
 
 case "$what" in
-  all) kernel "$@" || status=1; blender_all || status=1 ;;
+  all) kernel "$@" || status=1; blender_all || status=1; blender_all bench/blender/bench_shot.py || status=1 ;;
   kernel) kernel "$@" || status=1 ;;
   blender) blender_all || status=1 ;;
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
   flags) flags "$@" || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags] [options]" >&2; exit 2 ;;
+  shot) blender_all bench/blender/bench_shot.py "$@" || status=1 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|shot] [options]" >&2; exit 2 ;;
 esac
 exit $status
