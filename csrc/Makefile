@@ -34,12 +34,13 @@ LIB := $(BUILD)/lib/libskinlab.so
 TEST_SRC := $(ROOT)/tests/c/test_skinlab.c
 FUZZ_SRC := $(ROOT)/tests/fuzz/fuzz_skinlab.c
 METHODS_SRC := $(ROOT)/tests/c/test_methods.c
+BATCH_SRC := $(ROOT)/tests/c/test_batch.c
 
 .PHONY: all lib test test-asan fuzz clean dist
 all: lib
 lib: $(LIB)
-test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods
-test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan
+test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods $(BUILD)/tests/test_batch
+test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan $(BUILD)/tests/test_batch_asan
 fuzz: $(BUILD)/tests/fuzz_skinlab
 
 $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
@@ -68,6 +69,16 @@ $(BUILD)/tests/test_methods: $(METHODS_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC
 $(BUILD)/tests/test_methods_asan: $(METHODS_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(METHODS_SRC) $(SOURCES) -o $@ $(LIBS)
+
+# skl_deform_batch and skl_sparsify_weights (tests/c/test_batch.c), built like the two above.
+$(BUILD)/tests/test_batch: $(BATCH_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/skinlab.h
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(BATCH_SRC) -o $@ \
+	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
+
+$(BUILD)/tests/test_batch_asan: $(BATCH_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(BASE) -O1 -g $(SAN) $(BATCH_SRC) $(SOURCES) -o $@ $(LIBS)
 
 $(BUILD)/tests/fuzz_skinlab: $(FUZZ_SRC) $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
@@ -158,7 +169,7 @@ dist: $(addprefix dist-,$(PLATFORMS))
 # The C tests for linux-arm64 (run under qemu-aarch64 with Debian's arm64 libc) and windows-x64 (run under wine),
 # linked against the shipped libraries above. The Windows tests use winpthreads, linked in statically; the DLL
 # uses Win32 threads (platform.c).
-TEST_PROGRAMS := test_skinlab test_methods
+TEST_PROGRAMS := test_skinlab test_methods test_batch
 .PHONY: dist-test-linux-arm64 dist-test-windows-x64
 dist-test-linux-arm64: $(addprefix $(DIST)/linux-arm64/tests/,$(TEST_PROGRAMS))
 $(DIST)/linux-arm64/tests/%: $(ROOT)/tests/c/%.c $(ROOT)/tests/c/check.h $(DIST)/linux-arm64/libskinlab.so

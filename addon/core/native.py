@@ -19,6 +19,8 @@ ABI_VERSION = 3  # SKL_ABI_VERSION this binding was written against
 # LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
 METHODS = {"LBS": 0, "DQS": 1, "BLEND": 2, "COR": 3}
 ERR_NO_CENTERS = 14
+ERR_BATCH = 17
+NO_BONE = 0xFFFFFFFF
 BIND_OPTIONS_LAYOUT_2 = 2
 CONTEXT_FORCE_SCALAR = 1
 SIMD_NAMES = {0: "scalar", 1: "AVX2", 2: "AVX-512"}
@@ -133,6 +135,33 @@ class _BindOptions(ctypes.Structure):
 _c_float_p = ctypes.POINTER(ctypes.c_float)
 _c_uint32_p = ctypes.POINTER(ctypes.c_uint32)
 
+class PoseSource(ctypes.Structure):
+    """skl_pose_source: an armature's pose (shared by its meshes) and one mesh's bone map, rest and placement."""
+    _fields_ = [
+        ("pose", _c_float_p),
+        ("n_pose", ctypes.c_size_t),
+        ("bone_map", _c_uint32_p),
+        ("rest_inv", _c_float_p),
+        ("to_mesh", _c_float_p),
+        ("to_armature", _c_float_p),
+    ]
+
+
+class BatchItem(ctypes.Structure):
+    """skl_batch_item: one bind of a skl_deform_batch call."""
+    _fields_ = [
+        ("bind", ctypes.c_void_p),
+        ("bone_matrices", _c_float_p),
+        ("pose", ctypes.POINTER(PoseSource)),
+        ("out_matrices", _c_float_p),
+        ("out_positions", _c_float_p),
+        ("out_normals", _c_float_p),
+        ("n_bones", ctypes.c_size_t),
+        ("n_vertices", ctypes.c_size_t),
+        ("method", ctypes.c_int32),
+        ("result", ctypes.c_int32),
+    ]
+
 # name: (restype, argtypes), one entry a function of skinlab.h.
 _SIGNATURES = {
     "skl_abi_version": (ctypes.c_uint32, []),
@@ -157,6 +186,10 @@ _SIGNATURES = {
                                               ctypes.c_float, ctypes.c_float]),
     "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
     "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
+    "skl_deform_batch": (ctypes.c_int32, [ctypes.c_void_p, ctypes.POINTER(BatchItem), ctypes.c_size_t]),
+    "skl_sparsify_weights": (ctypes.c_int32, [
+        ctypes.c_size_t, ctypes.c_size_t, ctypes.POINTER(_c_float_p), _c_uint32_p, ctypes.c_size_t, _c_uint32_p,
+        _c_uint32_p, _c_float_p, ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
 }
 
 _lib = None
@@ -386,6 +419,49 @@ class Bind:
             self.close()
         except Exception:
             pass
+
+
+def address(buf, typecode="f"):
+    """A ctypes pointer to an array's storage (array('f') or array('I')), no copy; the caller keeps buf alive."""
+    return _ptr(buf, typecode, _c_float_p if typecode == "f" else _c_uint32_p)
+
+
+def deform_batch(ctx, items, n):
+    """skl_deform_batch over the first n entries of items (a ctypes array of BatchItem, kept alive by the caller).
+    Returns the call's result code; each item's own is in items[k].result."""
+    if n < 0 or n > len(items):
+        raise SkinlabError("batch of %d items, the array holds %d" % (n, len(items)))
+    with ctx.lock:
+        return load().skl_deform_batch(ctx._handle, items, n)
+
+
+def sparsify(groups, n_vertices, group_bone, n_bones):
+    """Dense weights, one array('f') of n_vertices a group (None for a skipped group), to CSR influences:
+    (offsets, bones, weights) as array('I'), array('I'), array('f'); groups whose group_bone entry is NO_BONE are
+    skipped."""
+    n_groups = len(group_bone)
+    if n_vertices < 1 or n_groups < 1 or len(groups) != n_groups:
+        raise SkinlabError("%d weight arrays for %d groups of %d vertices" % (len(groups), n_groups, n_vertices))
+    ptrs = (_c_float_p * n_groups)()
+    for g, (w, b) in enumerate(zip(groups, group_bone)):
+        if b != NO_BONE:
+            _need(w, n_vertices, "weights of group %d" % g)
+            ptrs[g] = _ptr(w, "f", _c_float_p)
+    lib = load()
+    offsets = uint_array(bytes(4 * (n_vertices + 1)))
+    count = ctypes.c_size_t(0)
+    p_map, p_off = _ptr(group_bone, "I", _c_uint32_p), _ptr(offsets, "I", _c_uint32_p)
+    _check(lib.skl_sparsify_weights(n_vertices, n_groups, ptrs, p_map, n_bones, p_off, None, None, 0,
+                                    ctypes.byref(count)), "skl_sparsify_weights")
+    n = count.value
+    bones, weights = uint_array(bytes(4 * max(1, n))), array("f", bytes(4 * max(1, n)))
+    _check(lib.skl_sparsify_weights(n_vertices, n_groups, ptrs, p_map, n_bones, p_off,
+                                    _ptr(bones, "I", _c_uint32_p), _ptr(weights, "f", _c_float_p), n,
+                                    ctypes.byref(count)), "skl_sparsify_weights")
+    if n == 0:
+        del bones[:]
+        del weights[:]
+    return offsets, bones, weights
 
 
 _context = None

@@ -71,7 +71,8 @@ typedef enum skl_result {
     SKL_ERR_NO_CENTERS = 14,         /* SKL_METHOD_COR on a bind whose centres were never computed */
     SKL_ERR_TRIANGLES = 15,          /* a triangle names a vertex >= n_vertices, or one vertex twice */
     SKL_ERR_ALIGNMENT = 16,          /* an array is not aligned to its element type (ABI 3) */
-    SKL_RESULT_COUNT_ = 17
+    SKL_ERR_BATCH = 17,              /* skl_deform_batch: some items failed; each item's result says why (ABI 3) */
+    SKL_RESULT_COUNT_ = 18
 } skl_result;
 
 typedef enum skl_method {
@@ -239,6 +240,68 @@ SKL_API uint32_t skl_bind_has_centers(const skl_bind *bind);
 /* Copies the bind's centres of rotation to out_centers[3*n_vertices] (n_vertices must equal the bind's).
  * Returns SKL_ERR_NO_CENTERS if none were computed (nothing written). */
 SKL_API int32_t skl_bind_get_centers(const skl_bind *bind, float *out_centers, size_t n_vertices);
+
+/* ---- Many binds in one call (ABI 3): a shot's meshes, one call a frame ---- */
+
+/* Where a batch item's bone matrices come from when it passes none: an armature's pose, read once a frame and
+ * shared by every mesh it deforms, and the mesh's own placement. For bind bone i, with P = pose[bone_map[i]]:
+ *   D_i = ((to_mesh @ P) @ rest_inv_i) @ to_armature
+ * each product computed as Blender's Python (mathutils) computes `@`: every term a float product, the four summed
+ * in double in index order, the sum rounded to float. So D_i is bit for bit what
+ * `A @ pose_bone.matrix @ bone.matrix_local.inverted() @ B` gives in Blender; its top 3 rows are the deform
+ * matrix (rest mesh space to posed mesh space, as skl_deform takes). */
+typedef struct skl_pose_source {
+    const float *pose;        /* n_pose x 16: each pose bone's 4x4 matrix (armature space), column-major: the layout
+                               * `pose.bones.foreach_get("matrix", ...)` gives (4 floats a column) */
+    size_t n_pose;
+    const uint32_t *bone_map; /* n_bones: each bind bone's index into pose (each < n_pose) */
+    const float *rest_inv;    /* n_bones x 16: each bind bone's inverse rest matrix, armature space, row-major 4x4 */
+    const float *to_mesh;     /* 16, row-major 4x4: armature space to mesh space (A) */
+    const float *to_armature; /* 16, row-major 4x4: mesh space to armature space (B, A's inverse) */
+} skl_pose_source;
+
+typedef struct skl_batch_item {
+    const skl_bind *bind;
+    const float *bone_matrices;  /* 12 x n_bones, as skl_deform takes them; or NULL: composed from pose */
+    const skl_pose_source *pose; /* read only when bone_matrices is NULL */
+    float *out_matrices;         /* optional, 12 x n_bones: written with the deform matrices used */
+    float *out_positions;        /* 3 x n_vertices */
+    float *out_normals;          /* optional, 3 x n_vertices (the bind must hold rest normals) */
+    size_t n_bones;              /* must equal the bind's */
+    size_t n_vertices;           /* must equal the bind's */
+    int32_t method;              /* skl_method */
+    int32_t result;              /* written: SKL_OK, or why this item was not deformed */
+} skl_batch_item;
+
+/* Deforms every item's bind by its own pose in one call: the items' chunks share the context's threads, so many
+ * small meshes cost one wake-up of the pool instead of one each.
+ * Each item is validated on its own, as skl_deform validates (and its pose source: NULL arrays, a bone_map entry
+ * >= n_pose, or composed matrices that are not finite or above SKL_MAX_ABS_VALUE); an item that fails gets its code
+ * in `result` and nothing is written to its outputs, and the other items are still deformed. Items whose output
+ * buffers overlap each other's, or the item's own inputs, fail with SKL_ERR_INVALID_SIZE.
+ * Every item's output is bitwise what skl_deform gives for the same bind, method and matrices.
+ * Returns SKL_OK when every item succeeded (n_items may be 0), SKL_ERR_BATCH when some failed; SKL_ERR_NULL_ARGUMENT
+ * (ctx NULL, or items NULL with n_items > 0), SKL_ERR_ALIGNMENT (items misaligned), SKL_ERR_INVALID_SIZE (n_items
+ * above 2^24): nothing is read or written; SKL_ERR_BUSY (another call is running on ctx) or SKL_ERR_OUT_OF_MEMORY:
+ * no item is deformed and each item's result holds that code. A misaligned array of an item (its pose source's
+ * too) fails that item with SKL_ERR_ALIGNMENT. */
+SKL_API int32_t skl_deform_batch(skl_context *ctx, skl_batch_item *items, size_t n_items);
+
+/* Dense vertex-group weights to the CSR influences skl_bind_create takes (a bulk read gives one dense array a group).
+ * Reads: groups[g][v], the weight of vertex v in group g (finite, >= 0; 0 = not in the group), for g < n_groups and
+ *        v < n_vertices; group_bone[g], group g's bone (< n_bones), or SKL_NO_BONE: the group is skipped (its array
+ *        is not read and may be NULL).
+ * Writes: out_offsets[n_vertices + 1]; when out_bones and out_weights are not NULL, also the kept influences
+ *        (weight > 0, groups in index order a vertex) into out_bones[capacity] / out_weights[capacity].
+ *        *out_count: the influences kept (offsets[n_vertices]). Call once with NULL buffers to learn the count, then
+ *        again with buffers of that capacity. SKL_ERR_INVALID_SIZE: capacity too small, n_vertices or n_groups 0 or
+ *        above 2^31-1, n_bones 0 or above SKL_MAX_BONES, or more than 2^32-1 influences; SKL_ERR_NOT_FINITE /
+ *        SKL_ERR_OUT_OF_RANGE for a bad weight; SKL_ERR_BONE_INDEX for a group_bone >= n_bones (not SKL_NO_BONE);
+ *        SKL_ERR_NULL_ARGUMENT for a NULL array of a used group. On error nothing is written to the outputs. */
+#define SKL_NO_BONE 0xFFFFFFFFu
+SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const float *const *groups,
+                                     const uint32_t *group_bone, size_t n_bones, uint32_t *out_offsets,
+                                     uint32_t *out_bones, float *out_weights, size_t capacity, size_t *out_count);
 
 #ifdef __cplusplus
 }

@@ -21,6 +21,8 @@ static void free_tables(skl_context *ctx)
     skl_aligned_free(ctx->bone_scaled);
     free(ctx->suspect);
     free(ctx->sigma);
+    skl_aligned_free(ctx->batch_tab);
+    skl_aligned_free(ctx->batch_work);
 }
 
 static uint32_t detect_simd(uint32_t flags)
@@ -98,8 +100,7 @@ SKL_API uint32_t skl_context_simd(const skl_context *ctx)
     return ctx ? ctx->simd : SKL_SIMD_SCALAR;
 }
 
-/* Do [a, a+na) and [b, b+nb) (in bytes) share a byte? */
-static int overlaps(const void *a, size_t na, const void *b, size_t nb)
+int skl_overlaps(const void *a, size_t na, const void *b, size_t nb)
 {
     uintptr_t x = (uintptr_t)a, y = (uintptr_t)b;
     return x < y + nb && y < x + na;
@@ -161,31 +162,31 @@ static int is_scalar(skl_kernel_fn fn, int nrm)
 
 /* DQS's tables beyond skl_pose_dqs (the pair tables of the SIMD kernels, the per-bone scaled rows of AVX-512) and
  * its kernel. */
-static skl_kernel_fn dqs_kernel(skl_context *ctx, const skl_bind *b, uint32_t level, int nrm, int scaled)
+static skl_kernel_fn dqs_kernel(const skl_tables *t, const skl_bind *b, uint32_t level, int nrm, int scaled)
 {
     if (level > SKL_SIMD_SCALAR && b->pairs) {
-        if (scaled) skl_pose_pairs_scaled(ctx->pair_dqs, ctx->dqs, ctx->scales, b);
-        else skl_pose_pairs(ctx->pair_dqs, ctx->dqs, b);
+        if (scaled) skl_pose_pairs_scaled(t->pair_dqs, t->dqs, t->scales, b);
+        else skl_pose_pairs(t->pair_dqs, t->dqs, b);
     }
-    if (scaled && level == SKL_SIMD_AVX512) skl_pose_bones_scaled(ctx->bone_scaled, ctx->dqs, ctx->scales, b->n_bones);
+    if (scaled && level == SKL_SIMD_AVX512) skl_pose_bones_scaled(t->bone_scaled, t->dqs, t->scales, b->n_bones);
     return pick(scaled ? K_DQS_SCALED : K_DQS, level, nrm);
 }
 
 /* Blender's sign rule on top of the chosen kernel fn: scalar kernels follow it themselves (ordered); the SIMD ones
  * sign against the strongest, so a chunk where the two rules may part goes to the scalar kernel (dq_sign.c). */
-static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int method, int scaled, int nrm,
+static skl_kernel_fn blender_signs(const skl_tables *tb, const skl_bind *b, int method, int scaled, int nrm,
                                    skl_sign_args *s, skl_kernel_fn fn, int fn_scalar)
 {
     if (fn_scalar) {
         s->fast.base.ordered = 1;
         return fn;
     }
-    const int t = skl_sign_test(ctx->suspect, ctx->sigma, ctx->dqs, b);
+    const int t = skl_sign_test(tb->suspect, tb->sigma, tb->dqs, b);
     if (t == 0) return fn;
     if (fn == kernels[K_DQS][SKL_SIMD_AVX512][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX512][nrm] ||
         fn == kernels[K_DQS][SKL_SIMD_AVX2][nrm] || fn == kernels[K_BLEND][SKL_SIMD_AVX2][nrm]) {
         /* the AVX-512 and AVX2 DQS and BLEND kernels sign by Blender's rule themselves, on the chunks that need it */
-        s->fast.base.sign_suspect = ctx->suspect;
+        s->fast.base.sign_suspect = tb->suspect;
         s->fast.base.sign_all = t == 2;
         return fn;
     }
@@ -202,7 +203,7 @@ static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int meth
         s->slow_fn = skl_blend_chunks;
     }
     s->fast_fn = fn;
-    s->suspect = ctx->suspect;
+    s->suspect = tb->suspect;
     s->all = t == 2;
     s->blend = method == SKL_METHOD_BLEND;
     return skl_sign_dispatch;
@@ -210,8 +211,9 @@ static skl_kernel_fn blender_signs(skl_context *ctx, const skl_bind *b, int meth
 
 static int misaligned(const void *p) { return ((uintptr_t)p & (sizeof(float) - 1)) != 0; }
 
-static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m,
-                             size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
+int32_t skl_deform_prepare(const skl_tables *t, uint32_t simd, const skl_bind *bind, int32_t method, const float *m,
+                           size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices, skl_kernel_fn *out_fn,
+                           skl_sign_args *out_args)
 {
     if (!bind || !m || !out_pos) return SKL_ERR_NULL_ARGUMENT;
     if (misaligned(m) || misaligned(out_pos) || misaligned(out_nrm)) return SKL_ERR_ALIGNMENT;
@@ -220,23 +222,23 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     if (out_nrm && !bind->rest_nrm) return SKL_ERR_NO_NORMALS;
     if (method == SKL_METHOD_COR && !bind->cor_centers) return SKL_ERR_NO_CENTERS;
     const size_t vbytes = 3 * n_vertices * sizeof(float), mbytes = 12 * n_bones * sizeof(float);
-    if (overlaps(out_pos, vbytes, m, mbytes) || (out_nrm && (overlaps(out_nrm, vbytes, m, mbytes) ||
-                                                             overlaps(out_nrm, vbytes, out_pos, vbytes))))
+    if (skl_overlaps(out_pos, vbytes, m, mbytes) || (out_nrm && (skl_overlaps(out_nrm, vbytes, m, mbytes) ||
+                                                             skl_overlaps(out_nrm, vbytes, out_pos, vbytes))))
         return SKL_ERR_INVALID_SIZE;
     int32_t rc = skl_validate_matrices(m, n_bones);
     if (rc != SKL_OK) return rc;
 
     /* AVX-512 where the bind built shared-bone blocks (it does on a CPU with AVX-512) */
-    uint32_t level = ctx->simd;
+    uint32_t level = simd;
     if (level == SKL_SIMD_AVX512 && !bind->chunk_block) level = SKL_SIMD_AVX2;
     const int nrm = out_nrm != NULL;
     int scaled = 0;
     if (method != SKL_METHOD_LBS) {
-        rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, m, bind);
+        rc = skl_pose_dqs(t->dqs, t->scales, &scaled, m, bind);
         if (rc != SKL_OK) return rc;
     }
-    if (method != SKL_METHOD_DQS) skl_pose_lbs(ctx->mats, m, n_bones);
-    skl_sign_args s = {{{bind, ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, out_pos, out_nrm, 0,
+    if (method != SKL_METHOD_DQS) skl_pose_lbs(t->mats, m, n_bones);
+    skl_sign_args s = {{{bind, t->mats, t->dqs, t->scales, t->pair_dqs, t->bone_scaled, out_pos, out_nrm, 0,
                          NULL, 0},
                         NULL, NULL},
                        NULL,
@@ -249,27 +251,41 @@ static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t met
     if (method == SKL_METHOD_LBS) {
         fn = pick(K_LBS, level, nrm);
     } else if (method == SKL_METHOD_DQS) {
-        fn = dqs_kernel(ctx, bind, level, nrm, scaled);
+        fn = dqs_kernel(t, bind, level, nrm, scaled);
     } else if (method == SKL_METHOD_COR) {
         /* LBS(c) from the matrices, R(q) from the rotations; the SIMD kernels read both from the COR pair table */
-        const int simd = has(K_COR, level, nrm) && level > SKL_SIMD_SCALAR && bind->pairs;
-        if (simd) skl_pose_cor_pairs(ctx->pair_dqs, ctx->dqs, ctx->mats, bind);
-        fn = pick(K_COR, simd ? level : SKL_SIMD_SCALAR, nrm);
+        const int cor_simd = has(K_COR, level, nrm) && level > SKL_SIMD_SCALAR && bind->pairs;
+        if (cor_simd) skl_pose_cor_pairs(t->pair_dqs, t->dqs, t->mats, bind);
+        fn = pick(K_COR, cor_simd ? level : SKL_SIMD_SCALAR, nrm);
     } else {
         s.fast.lbs = pick(K_LBS, level, nrm);
-        s.fast.dqs = dqs_kernel(ctx, bind, level, nrm, scaled);
+        s.fast.dqs = dqs_kernel(t, bind, level, nrm, scaled);
         fn = skl_blend_chunks;
         if (has(K_BLEND, level, nrm) && bind->pairs && !scaled) {
             /* one pass blends both (its table after DQS's); pure chunks run the level's LBS and DQS kernels */
-            skl_pose_blend_pairs(ctx->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, ctx->dqs, ctx->mats, bind);
+            skl_pose_blend_pairs(t->pair_dqs + SKL_DQ_FLOATS * bind->n_pairs, t->dqs, t->mats, bind);
             fn = pick(K_BLEND, level, nrm);
         }
     }
     if (method != SKL_METHOD_LBS && bind->dq_sign == SKL_DQ_SIGN_BLENDER) {
         const int fn_scalar = method == SKL_METHOD_BLEND && fn == skl_blend_chunks ? is_scalar(s.fast.dqs, nrm)
                                                                                      : is_scalar(fn, nrm);
-        fn = blender_signs(ctx, bind, method, scaled, nrm, &s, fn, fn_scalar);
+        fn = blender_signs(t, bind, method, scaled, nrm, &s, fn, fn_scalar);
     }
+    *out_fn = fn;
+    *out_args = s;
+    return SKL_OK;
+}
+
+static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m,
+                             size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
+{
+    const skl_tables t = {ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, ctx->suspect,
+                          ctx->sigma};
+    skl_kernel_fn fn;
+    skl_sign_args s;
+    int32_t rc = skl_deform_prepare(&t, ctx->simd, bind, method, m, n_bones, out_pos, out_nrm, n_vertices, &fn, &s);
+    if (rc != SKL_OK) return rc;
     skl_pool_run(&ctx->pool, fn, &s.fast.base, bind->n_chunks);
     return SKL_OK;
 }

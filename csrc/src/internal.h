@@ -157,6 +157,11 @@ struct skl_context {
     float *bone_scaled; /* (SKL_MAX_BONES + 1) x SKL_PAIR_SCALED_FLOATS, aligned (skl_pose_bones_scaled) */
     uint8_t *suspect;   /* SKL_MAX_BONES + 1: per call, bones in a pair the sign rules may treat differently */
     int8_t *sigma;      /* SKL_MAX_BONES + 1: per call, the sign test's choice of q or -q a bone */
+    /* skl_deform_batch (batch.c): per-item tables and work records, grown as needed and kept between calls */
+    float *batch_tab;
+    size_t batch_tab_cap; /* bytes */
+    void *batch_work;
+    size_t batch_work_cap; /* bytes */
 };
 
 /* pool.c */
@@ -279,6 +284,23 @@ typedef struct skl_sign_args {
     int blend; /* SKL_METHOD_BLEND: chunks whose factors are all 0 (pure LBS) never need the rule */
 } skl_sign_args;
 void skl_sign_dispatch(const skl_kernel_args *a, size_t c0, size_t c1);
+
+/* The per-call tables one deform fills (a context's own, or one batch item's share of the batch scratch). */
+typedef struct skl_tables {
+    float *mats, *dqs, *scales, *pair_dqs, *bone_scaled;
+    uint8_t *suspect;
+    int8_t *sigma;
+} skl_tables;
+
+/* context.c: validates one deform's arguments (as skl_deform documents), fills the tables t for its pose and picks
+ * its kernel; on SKL_OK, running *fn over the bind's chunks with &args->fast.base writes the result. Nothing is
+ * written to the outputs here. skl_deform and skl_deform_batch share it, so a batch item computes exactly what
+ * skl_deform computes for the same arguments. */
+int32_t skl_deform_prepare(const skl_tables *t, uint32_t simd, const struct skl_bind *bind, int32_t method,
+                           const float *m, size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices,
+                           skl_kernel_fn *fn, skl_sign_args *args);
+/* Do [a, a+na) and [b, b+nb) (bytes) share a byte? */
+int skl_overlaps(const void *a, size_t na, const void *b, size_t nb);
 
 /* Slot j of vertex i (0..63) of a chunk whose vertices have k slots: groups of 8 vertices, slot-major inside a
  * group, so an 8-wide kernel loads one slot of 8 vertices with one load. */

@@ -26,6 +26,7 @@ SKL_API const char *skl_result_string(int32_t code)
     case SKL_ERR_NO_CENTERS: return "SKL_METHOD_COR needs the bind's centres: call skl_bind_compute_cor first";
     case SKL_ERR_TRIANGLES: return "a triangle names a vertex >= n_vertices, or one vertex twice";
     case SKL_ERR_ALIGNMENT: return "an array is not aligned to its element type (4 bytes for float and uint32)";
+    case SKL_ERR_BATCH: return "some items of the batch failed: each item's result says why";
     default: return "unknown result code";
     }
 }

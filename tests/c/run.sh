@@ -42,6 +42,14 @@ run_plain() {
     check_summary "$OUT/methods-$level.log"
     tail -n 1 "$OUT/methods-$level.log"
   done
+  echo "== C tests of the batch calls (plain, then SKINLAB_SIMD=avx2 and scalar)"
+  build/tests/test_batch 2>&1 | tee "$OUT/batch.log"
+  check_summary "$OUT/batch.log"
+  for level in avx2 scalar; do
+    SKINLAB_SIMD=$level build/tests/test_batch > "$OUT/batch-$level.log" 2>&1 || { cat "$OUT/batch-$level.log"; return 1; }
+    check_summary "$OUT/batch-$level.log"
+    tail -n 1 "$OUT/batch-$level.log"
+  done
 }
 
 run_asan() {
@@ -55,6 +63,10 @@ run_asan() {
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     build/tests/test_methods_asan 2>&1 | tee "$OUT/methods-asan.log"
   check_summary "$OUT/methods-asan.log"
+  ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/test_batch_asan 2>&1 | tee "$OUT/batch-asan.log"
+  check_summary "$OUT/batch-asan.log"
 }
 
 run_valgrind() {
@@ -66,6 +78,9 @@ run_valgrind() {
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
     build/tests/test_methods 2>&1 | tee "$OUT/methods-valgrind.log"
   check_summary "$OUT/methods-valgrind.log"
+  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+    build/tests/test_batch 2>&1 | tee "$OUT/batch-valgrind.log"
+  check_summary "$OUT/batch-valgrind.log"
 }
 
 # One test program of another platform at its default SIMD level and with SKINLAB_SIMD=scalar: "$1" names the
@@ -88,17 +103,17 @@ run_cross() {
   make -s -C csrc -j2 lib test dist-linux-x64 dist-test-linux-arm64 dist-test-windows-x64
   local prog
   # The host's test programs against the glibc-2.28 build (LD_LIBRARY_PATH comes before their RUNPATH).
-  for prog in test_skinlab test_methods; do
+  for prog in test_skinlab test_methods test_batch; do
     run_levels linux-x64 env LD_LIBRARY_PATH=build/dist/linux-x64 "build/tests/$prog" || return 1
   done
   # qemu-user runs the arm64 programs with Debian's arm64 libc as their root.
-  for prog in test_skinlab test_methods; do
+  for prog in test_skinlab test_methods test_batch; do
     run_levels linux-arm64 qemu-aarch64 -L /usr/aarch64-linux-gnu "build/dist/linux-arm64/tests/$prog" || return 1
   done
   # wine: a prefix of our own in build/ (made on first use, about 30 s); skinlab.dll sits beside the programs.
   export WINEPREFIX="$PWD/build/wine" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
   [ -f "$WINEPREFIX/system.reg" ] || wineboot -i > "$OUT/wineboot.log" 2>&1 || { cat "$OUT/wineboot.log"; return 1; }
-  for prog in test_skinlab test_methods; do
+  for prog in test_skinlab test_methods test_batch; do
     run_levels windows-x64 wine "build/dist/windows-x64/tests/$prog.exe" || return 1
   done
 }

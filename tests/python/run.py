@@ -279,6 +279,43 @@ class BindingTest(unittest.TestCase):
             self.assertClose(out, [1, 2, 3, 4, 5, 6])
 
 
+class BatchTest(unittest.TestCase):
+    """skl_deform_batch and skl_sparsify_weights through the binding (core/native.py)."""
+
+    def test_batch_equals_single_and_fails_alone(self):
+        import ctypes
+        ctx = native.context()
+        binds = [small_bind(2)[0] for _ in range(3)]
+        m = array('f', [1, 0, 0, 0.5, 0, 1, 0, 0, 0, 0, 1, 0,  0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1, 1])
+        bad = array('f', m)
+        bad[3] = float('nan')
+        outs = [array('f', bytes(60)) for _ in binds]
+        items = (native.BatchItem * 3)()
+        for k, (b, out) in enumerate(zip(binds, outs)):
+            it = items[k]
+            it.bind = b._handle
+            it.bone_matrices = native.address(bad if k == 1 else m)
+            it.out_positions = native.address(out)
+            it.n_bones, it.n_vertices, it.method = 2, 5, native.METHODS['DQS']
+        self.assertEqual(native.deform_batch(ctx, items, 3), native.ERR_BATCH)
+        self.assertEqual([items[k].result for k in range(3)], [0, 5, 0])  # 5: SKL_ERR_NOT_FINITE
+        want = binds[0].deform(ctx, 'DQS', m)
+        self.assertEqual(outs[0].tobytes(), want.tobytes())
+        self.assertEqual(outs[2].tobytes(), want.tobytes())
+        self.assertEqual(outs[1].tobytes(), bytes(60))  # the failed item's output untouched
+        self.assertIsInstance(ctypes.sizeof(native.BatchItem), int)
+
+    def test_sparsify(self):
+        g0 = array('f', [0.5, 0.0, 1.0])
+        g1 = array('f', [0.5, 2.0, 0.0])
+        off, bones, w = native.sparsify([g0, None, g1], 3, native.uint_array([1, native.NO_BONE, 0]), 2)
+        self.assertEqual(list(off), [0, 2, 3, 4])
+        self.assertEqual(list(bones), [1, 0, 0, 1])
+        self.assertEqual(list(w), [0.5, 0.5, 2.0, 1.0])
+        with self.assertRaises(native.SkinlabError):
+            native.sparsify([array('f', [float('nan')] * 3)], 3, native.uint_array([0]), 1)
+
+
 class LibraryLoadTest(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="skinlab-native-")
