@@ -88,5 +88,5 @@ def unregister():
 SUPPORTS = frozenset()
 
 # The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
-from .api import SkinlabError, add, remove, rebind, deform, status  # noqa: E402,F401
+from .api import SkinlabError, add, add_many, remove, rebind, deform, status, frame_stats  # noqa: E402,F401
 from . import bake, io_pinocchio  # noqa: E402,F401  (skinlab.bake.bake_pc2, skinlab.io_pinocchio.load)

@@ -7,11 +7,11 @@ import bpy
 
 from .core import native
 from .core.native import SkinlabError
-from .skin import driver, inputs, output, skins
+from .skin import batch, driver, groups, inputs, output, skins
 from .skin.skins import armature_of  # noqa: F401 (skinlab.api.armature_of)
 from .ui import props
 
-__all__ = ("SkinlabError", "add", "remove", "deform", "status")
+__all__ = ("SkinlabError", "add", "add_many", "remove", "deform", "status", "frame_stats")
 
 
 def _mesh_object(obj):
@@ -28,13 +28,43 @@ def _method(method):
     return method
 
 
-def add(obj, method='DQS', armature=None):
+def add(obj, method='DQS', armature=None, prefetch=True):
     """Skin obj with Skinlab (adding or updating its modifier) and return the "Skinlab" modifier.
 
     armature: the armature object; by default the object of obj's Armature modifier, or its armature parent. That
-    Armature modifier is turned off while Skinlab stands in for it, and turned back on by remove()."""
+    Armature modifier is turned off while Skinlab stands in for it, and turned back on by remove().
+    prefetch: for LBS, read the vertex groups in bulk (skin/groups.py) rather than vertex by vertex (DQS, BLEND and
+    COR read them vertex by vertex: Blender's sign rule needs each vertex's own order of its groups)."""
     obj = _mesh_object(obj)
-    method = _method(method)
+    plan = _check_add(obj, _method(method), armature)
+    if prefetch and plan[0] == 'LBS':
+        _prefetch([(obj, plan[1])])
+    try:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        _trial(obj, plan, depsgraph)
+        mod = _commit(obj, plan)
+    finally:
+        groups.clear()  # what the bind did not take must not serve a later one
+    driver.update(obj, depsgraph, force=True)
+    return mod
+
+
+def _prefetch(pairs):
+    """The vertex groups of the objects about to bind, read in bulk (one evaluation for all)."""
+    jobs = []
+    for obj, arm in pairs:
+        skin = skins.peek(obj)
+        if (skin is not None and skin.bind is not None and skin.token == skins.identity(obj)
+                and skin.signature == skins.signature(obj, arm) and skins.WEIGHTS not in skin.stale):
+            continue  # bound and unchanged: nothing will be read
+        names = inputs.deform_bone_names(arm)
+        if names:
+            jobs.append((obj, inputs.group_bone_map(obj, names), len(names)))
+    return groups.prefetch(jobs) if jobs else 0
+
+
+def _check_add(obj, method, armature):
+    """(method, armature, its Armature modifier) for add(), or SkinlabError saying why obj cannot be added."""
     if obj.mode == 'EDIT':
         raise SkinlabError("'%s' is in Edit Mode: leave it first" % obj.name)
     if armature is not None:
@@ -50,18 +80,26 @@ def add(obj, method='DQS', armature=None):
     if problem:
         raise SkinlabError(problem)
     skins.check_shared_mesh(obj, arm, method)
-    # A trial bind and deform before anything changes: bad weights, groups or a NaN pose raise here and the
-    # object stays as it was.
-    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return method, arm, arm_mod
+
+
+def _trial(obj, plan, depsgraph):
+    """A trial bind and deform before anything changes: bad weights, groups or a NaN pose raise here and the
+    object stays as it was."""
+    method, arm, _ = plan
     skin = skins.get(obj)
     skin.deform(obj, method, skin.pose(obj, arm, depsgraph))
 
+
+def _commit(obj, plan):
+    """The scene changes of add(): the settings, the attribute, the stand-in, the modifier."""
+    method, arm, arm_mod = plan
     settings = obj.skinlab
     settings.armature = arm
     settings.method = method
     if output.find_modifier(obj) is None:
         # Start from the rest, so that the attribute never reads as zeros (Blender 3.4 shows a missing one so).
-        output.write_positions(obj.data, skin.inputs.rest)
+        output.write_positions(obj.data, skins.get(obj).inputs.rest)
     prefs = props.preferences()
     output.stand_in(obj, arm_mod, detach=prefs.detach_armature if prefs is not None else True)
     mod = output.add_modifier(obj, arm_mod)
@@ -69,8 +107,50 @@ def add(obj, method='DQS', armature=None):
     # reading the mesh while the handler writes it.
     for scene in obj.users_scene:
         scene.render.use_lock_interface = True
-    driver.update(obj, depsgraph, force=True)
+    batch.changed()
     return mod
+
+
+def add_many(objs, method='DQS'):
+    """add() on every object at once: (for LBS) their vertex groups read in bulk by one evaluation, every trial bind
+    made on one depsgraph, then every scene change, so that Blender does not evaluate the scene again between two
+    objects. Returns the modifiers of the objects added; if some could not be, raises SkinlabError naming each,
+    after the others were added."""
+    method = _method(method)
+    objs = [_mesh_object(o) for o in objs]
+    plans, errors = [], []
+    for o in objs:
+        try:
+            plans.append((o, _check_add(o, method, None)))
+        except SkinlabError as ex:
+            errors.append(str(ex))
+    if method == 'LBS':
+        _prefetch([(o, p[1]) for o, p in plans])
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    ready, mods = [], []
+    try:
+        for o, p in plans:
+            try:
+                _trial(o, p, depsgraph)
+                ready.append((o, p))
+            except SkinlabError as ex:
+                errors.append(str(ex))
+    finally:
+        groups.clear()
+    for o, p in ready:
+        mods.append(_commit(o, p))
+    for o, _ in ready:
+        driver.update(o, depsgraph, force=True)
+    if errors:
+        raise SkinlabError("; ".join(errors))
+    return mods
+
+
+def frame_stats():
+    """The frame driver's last frame (skin/batch.py): a dict (skins; fast: deformed in the one batch call; slow:
+    updated one by one; unchanged: rig and placement did not move; failed; c_ms: the batch call; frame_ms: the
+    driver's whole frame)."""
+    return dict(batch.stats)
 
 
 def remove(obj):
@@ -83,6 +163,7 @@ def remove(obj):
     if obj.mode != 'EDIT':
         output.remove_attribute(obj.data)
     skins.drop(obj)
+    batch.changed()
     obj.skinlab.armature = None
     return had
 

@@ -8,13 +8,16 @@ change.
 - undo_post / redo_post: the attribute in the undo step may predate the pose: re-check weights and re-deform.
 - load_post: a new file: forget every bind; they are rebuilt lazily on the next update.
 
+Frame changes and pose edits go through batch.frame: one pose read an armature and one library call for every skin
+that can take it (batch.py); the others, and every skin the first time or after a change, through update().
+
 Our own attribute write triggers one more depsgraph update; it finds the same bone matrices as last time and stops
 there, so there is no loop. A re-entry guard covers the rest.
 """
 import bpy
 from bpy.app.handlers import persistent
 
-from . import output, skins
+from . import batch, output, skins
 
 _busy = False
 
@@ -39,8 +42,9 @@ def update_scene(scene, depsgraph, force=False):
 
 
 def _updated_keys(depsgraph):
-    """Keys of the original IDs this update touched, and the subset whose geometry changed."""
-    ids, geometry = set(), set()
+    """Keys of the original IDs this update touched, the subset whose geometry changed, and the subset whose
+    transform changed."""
+    ids, geometry, moved = set(), set(), set()
     for u in depsgraph.updates:
         idb = u.id
         orig = getattr(idb, "original", idb)
@@ -50,7 +54,9 @@ def _updated_keys(depsgraph):
         ids.add(k)
         if u.is_updated_geometry:
             geometry.add(k)
-    return ids, geometry
+        if u.is_updated_transform:
+            moved.add(k)
+    return ids, geometry, moved
 
 
 def _key(idb):
@@ -78,11 +84,13 @@ def on_depsgraph_update(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
-        ids, geometry = _updated_keys(depsgraph)
+        ids, geometry, moved = _updated_keys(depsgraph)
+        ours = batch.take_written()  # meshes the batch wrote since the last update: their echo is ours
         if not ids:
             return
         _restore_orphans(scene, ids)
-        written = set()
+        batch.changed()  # a skin may have come or gone
+        touched_keys = set()
         for obj in skinned_objects(scene):
             arm = obj.skinlab.armature
             touched = _key(obj) in ids or _key(obj.data) in ids
@@ -94,7 +102,14 @@ def on_depsgraph_update(scene, depsgraph=None):
                 skins.get(obj).invalidate(skins.ARMATURE)  # the armature was edited: its rest may differ
             if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
                 skins.get(obj).invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
-            update(obj, depsgraph, written=written)
+            k = skins.key_of(obj)
+            # A pose edit updates the armature's data too: the batch checks the rest itself (batch._pose).
+            echo = _key(obj.data) in ours and _key(obj) not in moved
+            if not echo and (_key(obj) in ids or _key(obj.data) in ids):
+                batch.forget(k)  # more than the pose changed: the full update again
+            touched_keys.add(k)
+        if touched_keys:
+            batch.frame(scene, depsgraph, only=touched_keys)
     finally:
         _busy = False
 
@@ -108,7 +123,7 @@ def on_frame_change(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
-        update_scene(scene, depsgraph)
+        batch.frame(scene, depsgraph)  # every skin of the scene, one library call (batch.py)
     finally:
         _busy = False
 
@@ -117,11 +132,12 @@ def on_frame_change(scene, depsgraph=None):
 def on_undo(scene, *args):
     global _busy
     skins.invalidate_all()
+    batch.reset()
     if _busy:
         return
     _busy = True
     try:
-        update_scene(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
+        batch.frame(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
     except Exception as ex:  # never let a handler traceback escape into Blender's undo
         print("Skinlab: after undo:", ex)
     finally:
@@ -130,6 +146,7 @@ def on_undo(scene, *args):
 
 @persistent
 def on_load(*args):
+    batch.reset()
     skins.clear()
 
 
@@ -159,4 +176,5 @@ def register():
 def unregister():
     for name, fn in _HANDLERS:
         _remove_ours(getattr(bpy.app.handlers, name), fn)
+    batch.reset()
     skins.clear()

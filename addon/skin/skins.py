@@ -29,7 +29,7 @@ from array import array
 
 from mathutils import Matrix
 
-from . import bbone, inputs, methods, output
+from . import bbone, groups, inputs, methods, output
 from ..core import mathutil, native
 from ..core.native import SkinlabError
 
@@ -40,18 +40,22 @@ ARMATURE = "armature"  # the armature's rest: the bones' rest inverses again
 
 class Inputs:
     """What a bind is made from, as read from Blender: the deform bones' names, rest positions (array('f') 3N) and
-    CSR influences over those bones (offsets array('I') N+1, bones array('I'), weights array('f'))."""
-    __slots__ = ("bone_names", "rest", "offsets", "bones", "weights")
+    CSR influences over those bones (offsets array('I') N+1, bones array('I'), weights array('f')). ordered: the
+    influences are in each vertex's own order (`vertex.groups`), which Blender's DQS sign rule follows; False when
+    they came from the bulk read (groups.py), in group order."""
+    __slots__ = ("bone_names", "rest", "offsets", "bones", "weights", "ordered")
 
-    def __init__(self, bone_names, rest, offsets, bones, weights):
+    def __init__(self, bone_names, rest, offsets, bones, weights, ordered=True):
         self.bone_names, self.rest, self.offsets, self.bones, self.weights = (bone_names, rest, offsets, bones,
                                                                                weights)
+        self.ordered = ordered
 
     def __eq__(self, other):
         return isinstance(other, Inputs) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
 
     @staticmethod
-    def read(obj, arm):
+    def read(obj, arm, bulk_ok=True):
+        """Read from Blender; bulk_ok: take the influences groups.prefetch() read for this object, if any."""
         mesh = obj.data
         bone_names = inputs.deform_bone_names(arm)
         if not bone_names:
@@ -60,6 +64,9 @@ class Inputs:
         if all(b < 0 for b in gmap):
             raise SkinlabError("no vertex group of '%s' names a deform bone of '%s'" % (obj.name, arm.name))
         rest = inputs.rest_positions(mesh)
+        bulk = groups.take(obj, gmap) if bulk_ok else None
+        if bulk is not None:
+            return Inputs(bone_names, rest, *bulk, ordered=False)
         offsets, bones, weights = inputs.influences(mesh, gmap)
         return Inputs(bone_names, rest, offsets, bones, weights)
 
@@ -157,6 +164,10 @@ class Skin:
     def deform(self, obj, method, matrices, out=None):
         """Skin with the bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is
         in. obj: the original object (BLEND's factors and COR's triangles are read from it when needed)."""
+        if method != 'LBS' and not self.inputs.ordered:
+            # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py).
+            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False)
+            self._make_bind(keep_rest=True)
         if method == 'BLEND' and not self.blend.in_bind:
             # First BLEND on a bind made without the blend options (deform(method='BLEND') on another method's
             # object): read the factors and bind again from the inputs already read.
@@ -239,6 +250,27 @@ class Skin:
         if self.bind is not None:
             self.bind.close()
         self.bind = None
+
+    def batchable(self, obj, method):
+        """Can the frame driver's batch (batch.py) deform this skin, as update() just left it? Not: B-Bones, a bind
+        in armature space, a mesh shared by several objects, inputs in group order under a DQS method, a DQS pose
+        that would need the bind made again with new rest frames, BLEND or COR binds not ready."""
+        if self.bind is None or self.inputs is None or self.space.rest_inv is None or self.bbone is not None:
+            return False
+        # Only the rest as input and positions as output (other inputs or output modes write their own way).
+        if getattr(self, "input", 'REST') != 'REST' or getattr(self, "output_mode", 'ABSOLUTE') != 'ABSOLUTE':
+            return False
+        if self.space.to_mesh is not None or obj.data.users > 1 or self.status.error:
+            return False
+        if len(self.space.rest_inv) != len(self.inputs.bone_names) or self.bind.bone_count != self.n_slots:
+            return False
+        if method != 'LBS' and (not self.inputs.ordered or self.bind_bone_rest != self.space.bone_rest):
+            return False
+        if method == 'BLEND' and not self.blend.in_bind:
+            return False
+        if method == 'COR' and (not self.bind.has_centers or self.cor.check):
+            return False
+        return True
 
     # -- inside prepare() -------------------------------------------------------------------------------------
 
