@@ -20,10 +20,9 @@ Skins the fast path does not take (Skin.batchable) go through Skin.update every 
 placement that is no similarity, meshes shared by several objects, BLEND or COR binds that are not ready, DQS binds
 waiting for a rest-frame rebuild.
 
-Extension points (for the deformers before the skin, and the live difference view):
-- `before_batch`: callables (plans) -> None, run after the plans of the frame are chosen, before the C call;
-- `after_write`: callables (plan) -> None, run after a skin's attribute is written, with plan.out holding its
-  positions.
+Extension points: a skin joins the batch only where Skin.batchable says so (its input and output mode among them),
+and every skinlab.skins.AFTER_WRITE hook runs after a batched skin's write, as after Skin.update's (the live
+difference view, compare/live.py).
 """
 import ctypes
 import time
@@ -34,8 +33,6 @@ from ..core import native
 
 # Last frame's figures, for the panel and the benchmark (skinlab.frame_stats()).
 stats = {"skins": 0, "fast": 0, "slow": 0, "unchanged": 0, "failed": 0, "c_ms": None, "frame_ms": None}
-before_batch = []
-after_write = []
 
 _plans = {}  # skin key -> Plan
 _arms = {}   # armature key -> _Arm
@@ -249,12 +246,10 @@ def frame(scene, depsgraph, force=False, only=None):
         n_slow += 1
         driver.update(obj, depsgraph, force=force, written=written)
         _plan_after_refresh(obj, key, depsgraph, render)
-    for fn in before_batch:
-        fn(todo)
     n_failed = 0
     c_ms = None
     if todo:
-        c_ms, n_failed = _run(todo)
+        c_ms, n_failed = _run(todo, depsgraph)
     stats.update(skins=n_skins, fast=len(todo), slow=n_slow, unchanged=n_same, failed=n_failed, c_ms=c_ms,
                  frame_ms=1e3 * (time.perf_counter() - t0))
     return len(todo) - n_failed + n_slow
@@ -322,7 +317,7 @@ def _plan_after_refresh(obj, key, depsgraph, render):
     _plans[key] = p
 
 
-def _run(todo):
+def _run(todo, depsgraph):
     """One batch over the plans; writes the results. Returns (C call ms, failed count)."""
     global _items
     n = len(todo)
@@ -359,13 +354,21 @@ def _run(todo):
             e.last = None
             _plans.pop(p.key, None)
             continue
-        e.last = (array('f', p.matrices), p.method)
+        matrices = array('f', p.matrices)
+        try:
+            for hook in skins.AFTER_WRITE:  # as Skin.update runs them (the live difference view)
+                hook(e, p.obj, matrices, p.method, depsgraph)
+        except native.SkinlabError as ex:
+            failed += 1
+            st.set(str(ex), error=True)
+            e.last = None
+            _plans.pop(p.key, None)
+            continue
+        e.last = (matrices, p.method)
         st.deform_count += 1
         st.last_ms = c_ms * p.n_vertices / total  # the skin's share of the batch call
         if st.text is not p.status or st.error:
             st.set(p.status)
-        for fn in after_write:
-            fn(p)
     if failed:
         del _batch[:]  # the failed plans left: rebuild the array next frame
     return c_ms, failed

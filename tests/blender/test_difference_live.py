@@ -58,6 +58,20 @@ class Live(unittest.TestCase):
         skin_cls.deform, skin_cls.update = counting, update
         self.addCleanup(setattr, skin_cls, 'deform', orig)
         self.addCleanup(setattr, skin_cls, 'update', orig_update)
+        # Skins the frame's batch takes (skin/batch.py) are deformed in one library call, not by Skin.deform: count
+        # those deforms too, and the hooks' deforms with the batch's depsgraph mode.
+        from skinlab.skin import batch
+        orig_run = batch._run
+
+        def run(todo, depsgraph):
+            mode[0] = getattr(depsgraph, 'mode', 'VIEWPORT')
+            try:
+                (self.in_render if mode[0] == 'RENDER' else self.calls).extend(p.method for p in todo)
+                return orig_run(todo, depsgraph)
+            finally:
+                mode[0] = 'VIEWPORT'
+        batch._run = run
+        self.addCleanup(setattr, batch, '_run', orig_run)
 
     def evaluated(self):
         dg = bpy.context.evaluated_depsgraph_get()
