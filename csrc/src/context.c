@@ -172,8 +172,9 @@ static skl_kernel_fn dqs_kernel(const skl_tables *t, const skl_bind *b, uint32_t
     return pick(scaled ? K_DQS_SCALED : K_DQS, level, nrm);
 }
 
-/* Blender's sign rule on top of the chosen kernel fn: scalar kernels follow it themselves (ordered); the SIMD ones
- * sign against the strongest, so a chunk where the two rules may part goes to the scalar kernel (dq_sign.c). */
+/* Blender's sign rule on top of the chosen kernel fn (dq_sign.c): scalar kernels follow it themselves (ordered); the
+ * AVX-512 and AVX2 DQS and BLEND kernels take per-lane masks on the chunks where the rules may part (sign_suspect);
+ * the other SIMD kernels sign against the strongest, so such a chunk goes to the scalar kernel (skl_sign_dispatch). */
 static skl_kernel_fn blender_signs(const skl_tables *tb, const skl_bind *b, int method, int scaled, int nrm,
                                    skl_sign_args *s, skl_kernel_fn fn, int fn_scalar)
 {
