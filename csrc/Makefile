@@ -29,6 +29,9 @@ STRAYS := $(shell find $(SRC) -type f ! -name '*.c' ! -name '*.h')
 ifneq ($(STRAYS),)
 $(error csrc/src holds files the build does not compile (only .c and .h are built): $(STRAYS))
 endif
+# The source list as a file, rewritten only when it changes, so that a removed source relinks the libraries too.
+SOURCE_LIST := $(BUILD)/obj/sources.txt
+$(shell mkdir -p $(BUILD)/obj && echo '$(SOURCES)' | cmp -s - $(SOURCE_LIST) || echo '$(SOURCES)' > $(SOURCE_LIST))
 OBJ := $(patsubst $(SRC)/%.c,$(BUILD)/obj/%.o,$(SOURCES))
 LIB := $(BUILD)/lib/libskinlab.so
 TEST_SRC := $(ROOT)/tests/c/test_skinlab.c
@@ -47,7 +50,7 @@ $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_LIB) $(OPT_$(basename $(notdir $<))) -c $< -o $@
 
-$(LIB): $(OBJ)
+$(LIB): $(OBJ) $(SOURCE_LIST)
 	@mkdir -p $(dir $@)
 	$(CC) -shared -o $@ $(OBJ) $(LIBS) -Wl,-z,defs -Wl,-soname,libskinlab.so
 
@@ -94,6 +97,7 @@ clean:
 #   make -C csrc dist-PLATFORM              one: linux-x64 linux-arm64 windows-x64 windows-arm64 macos-x64 macos-arm64
 #   make -C csrc dist-test-linux-arm64      test_skinlab, test_methods for qemu-aarch64 (tests/c/run.sh cross)
 #   make -C csrc dist-test-windows-x64      test_skinlab.exe, test_methods.exe + skinlab.dll for wine
+#   make -C csrc dist-test-linux-x64-glibc  the linux-x64 test programs built against glibc 2.28 (for Debian 11)
 # Compilers: the x86-64 and arm64 Linux and x86-64 Windows libraries are compiled by GCC 12 (the compiler of the
 # host build, whose speed the benchmarks measure); Zig links the Linux ones against glibc 2.28 stubs, the baseline
 # of Blender's own Linux builds, and compiles the macOS and Windows-arm64 ones, for which Debian has no compiler.
@@ -157,7 +161,7 @@ $(1)_OBJ := $$(patsubst $(SRC)/%.c,$(DIST)/obj/$(1)/%.o,$(SOURCES))
 $(DIST)/obj/$(1)/%.o: $(SRC)/%.c $(HEADERS)
 	@mkdir -p $$(dir $$@)
 	$$($(1)_CC) $$($(1)_CFLAGS) $$(OPT_$$(basename $$(notdir $$<))) -c $$< -o $$@
-$(DIST)/$(1)/$$($(1)_LIB): $$($(1)_OBJ)
+$(DIST)/$(1)/$$($(1)_LIB): $$($(1)_OBJ) $(SOURCE_LIST)
 	@mkdir -p $$(dir $$@)
 	$$($(1)_LINK) -o $$@ $$($(1)_OBJ)
 .PHONY: dist-$(1)
@@ -182,6 +186,14 @@ $(DIST)/windows-x64/tests/%.exe: $(ROOT)/tests/c/%.c $(ROOT)/tests/c/check.h $(D
 	@mkdir -p $(dir $@)
 	$(MINGW_GCC_POSIX) -std=c11 -O2 -g -I$(INC) $(WARN) -Wno-float-conversion $< -o $@ \
 	  $(DIST)/windows-x64/skinlab.dll -static -lpthread
+# The same programs for an older Linux: built by Zig against glibc 2.28 like the library, to run in a Debian 11
+# root (glibc 2.31) with the linux-x64 library beside them.
+.PHONY: dist-test-linux-x64-glibc
+dist-test-linux-x64-glibc: $(addprefix $(DIST)/linux-x64/tests-glibc-$(GLIBC)/,$(TEST_PROGRAMS))
+$(DIST)/linux-x64/tests-glibc-$(GLIBC)/%: $(ROOT)/tests/c/%.c $(ROOT)/tests/c/check.h $(DIST)/linux-x64/libskinlab.so
+	@mkdir -p $(dir $@)
+	$(ZIGCC) -target x86_64-linux-gnu.$(GLIBC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -I$(INC) $(WARN) $< -o $@ \
+	  -L$(DIST)/linux-x64 -lskinlab -Wl,-rpath,'$$ORIGIN' -lm -lpthread
 $(DIST)/windows-x64/tests/skinlab.dll: $(DIST)/windows-x64/skinlab.dll
 	@mkdir -p $(dir $@)
 	cp $< $@

@@ -98,7 +98,7 @@ for c in $ONLY; do
       # the closing line of each stage, and any skip (under a bare root nothing may be missing)
       grep -E '^(tests/c/run.sh all: OK|[0-9]+ passed, [0-9]+ failed|run.sh: .* skipped|build.sh test: .*)' "$log" |
         sed 's/^/  /'
-      skips=$(grep -Ec '(\<[1-9][0-9]* skipped|skipped=[1-9]|\.\.\. skipped)' "$log" || true)
+      skips=$(grep -Ec '(\<[1-9][0-9]* skipped|skipped=[1-9]|\.\.\. skipped|SKIPPED)' "$log" || true)
       echo "  lines reporting skipped tests: $skips"
       [ "$rc" = 0 ] && [ "$skips" = 0 ] || status=1
       ;;

@@ -2,8 +2,9 @@
 # tests/c/run.sh - the C library's checks.
 #   tests/c/run.sh              all: plain tests, ASan+UBSan tests, valgrind, a bounded libFuzzer run, cross
 #   tests/c/run.sh plain|asan|valgrind|cross
-#     cross: the shipped libraries of build/dist/ (make -C csrc dist): linux-x64 natively, linux-arm64 under
-#     qemu-aarch64, windows-x64 under wine; each at its default SIMD level and with SKINLAB_SIMD=scalar
+#     cross: the shipped libraries of build/dist/ (make -C csrc dist): linux-x64 natively and in a Debian 11 root
+#     (glibc 2.31), linux-arm64 under qemu-aarch64, windows-x64 under wine; each at its default SIMD level and with
+#     SKINLAB_SIMD=scalar
 #   tests/c/run.sh fuzz [SECONDS]   (default $SKINLAB_FUZZ_SECONDS, else 20)
 # Exits non-zero on any failure.
 set -euo pipefail
@@ -116,6 +117,28 @@ run_cross() {
   for prog in test_skinlab test_methods test_batch; do
     run_levels windows-x64 wine "build/dist/windows-x64/tests/$prog.exe" || return 1
   done
+  # The linux-x64 library on Debian 11 (glibc 2.31, older than the 2.34 a plain build on Debian 12 needs), with the
+  # programs built against glibc 2.28 as well: a bare Debian 11 root that ./build.sh setup makes; the programs run
+  # there from a folder of their own in its /tmp.
+  local old="${SKINLAB_CACHE:-/var/cache/skinlab}/bullseye"
+  if [ -e "$old/etc/debian_version" ] && [ "$(id -u)" = 0 ]; then
+    make -s -C csrc dist-test-linux-x64-glibc
+    local dir
+    dir=$(mktemp -d "$old/tmp/skinlab-tests.XXXXXX")
+    cp build/dist/linux-x64/libskinlab.so build/dist/linux-x64/tests-glibc-2.28/* "$dir/"
+    # /proc in the root (glibc reads the CPU count there), in a mount namespace of its own that goes with the run
+    for prog in test_skinlab test_methods; do
+      run_levels "debian-$(cat "$old/etc/debian_version")" unshare --mount --propagation private sh -c \
+        'mount -t proc proc "$1/proc" && exec chroot "$1" /usr/bin/env LD_LIBRARY_PATH="$2" "$2/$3"' _ \
+        "$old" "/tmp/${dir##*/}" "$prog" || { rm -rf "$dir"; return 1; }
+    done
+    rm -rf "$dir"
+  else
+    local why="no Debian 11 root at $old (./build.sh setup test makes it, as root)"
+    [ "$(id -u)" = 0 ] || why="chroot needs root"
+    if [ "${CI:-}" = true ]; then echo "FAILED: the glibc 2.31 run: $why" >&2; return 1; fi
+    echo "   SKIPPED: linux-x64 on Debian 11: $why"
+  fi
 }
 
 run_fuzz() {
