@@ -25,7 +25,6 @@ finds every frame present writes the contact sheet and the video. --preview: sma
 """
 import argparse
 import importlib
-import math
 import os
 import sys
 import time

@@ -7,8 +7,6 @@ method A coloured by its distance to method B (difference.py), at one fixed scal
 """
 from array import array
 
-import bpy
-
 from .. import api
 from ..skin import output
 from . import difference

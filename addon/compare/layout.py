@@ -32,9 +32,14 @@ def cell(lab, header, image, size=labels.HEADER_SIZE, band_h=HEADER_H):
 
 
 def header_height(lab, tiles, size=labels.HEADER_SIZE):
-    """One height for every header band of a row: enough for the header that needs the most lines."""
-    n = max(len(lab.lines(hdr, im.w, size)[1]) for hdr, im in tiles)
-    return HEADER_H if n == 1 else n * lab.line_height(labels.MIN_SIZE) + 8
+    """One height for every header band of a row: enough for the header that needs the most room (band() makes
+    a band of several lines this high)."""
+    h = HEADER_H
+    for hdr, im in tiles:
+        sz, lines = lab.lines(hdr, im.w, size)
+        if len(lines) > 1:
+            h = max(h, len(lines) * lab.line_height(sz) + 8)
+    return h
 
 
 def block(lab, tiles, caption=None, header_h=None):

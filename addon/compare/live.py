@@ -28,9 +28,11 @@ def settings(obj):
     return getattr(obj, "skinlab_difference", None)
 
 
-def local_corners(obj):
+def local_corners(obj, cached=True):
+    """The 8 corners of the box around the mesh's own coordinates, or None. cached: the view reads them every
+    frame, so it keeps them by object and vertex count until it is turned off."""
     mesh = obj.data
-    hit = _bounds.get(obj.name)
+    hit = _bounds.get(obj.name) if cached else None
     if hit is not None and hit[0] == len(mesh.vertices):
         return hit[1]
     from array import array
@@ -41,17 +43,15 @@ def local_corners(obj):
     lo = [min(co[k::3]) for k in range(3)]
     hi = [max(co[k::3]) for k in range(3)]
     corners = [Vector((x, y, z)) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
-    _bounds[obj.name] = (len(mesh.vertices), corners)
+    if cached:
+        _bounds[obj.name] = (len(mesh.vertices), corners)
     return corners
 
 
 def height(obj):
     """The largest side of the world-space box around the object's rest mesh (its own coordinates)."""
-    corners = local_corners(obj)
-    if corners is None:
-        return 1.0
-    pts = [obj.matrix_world @ c for c in corners]
-    return max(max(p[k] for p in pts) - min(p[k] for p in pts) for k in range(3)) or 1.0
+    from .render import rest_height
+    return rest_height([obj], cached=True)
 
 
 def scale_of(obj):

@@ -18,12 +18,16 @@ import json
 import math
 import os
 import time
+from array import array
 
 import bpy
 from mathutils import Vector
 
-from . import colormap, columns, joint, labels as labels_mod, layout, section, images
+from .. import api
+from ..skin import output
+from . import colormap, columns, images, joint, labels as labels_mod, layout, section
 from .stage import Camera, Stage, bounds, cylinder_bounds
+
 
 def skinlab_version():
     from .. import bl_info
@@ -60,6 +64,8 @@ class Options:
         for m in self.heat:
             if m not in columns.KEYS:
                 raise ValueError("unknown heat method %r" % m)
+        if self.heat[0] == self.heat[1]:
+            raise ValueError("the heat column compares two different methods, not %s with itself" % self.heat[0])
         colormap.parse_spec(self.heat_scale)
 
 
@@ -84,24 +90,13 @@ class Subject:
                                   (what, labels_mod.TEXT)])
 
 
-def rest_height(meshes):
+def rest_height(meshes, cached=False):
     """The largest side of the world-space box around the meshes at rest (their own coordinates)."""
-    lo, hi = [math.inf] * 3, [-math.inf] * 3
-    from array import array
-    for ob in meshes:
-        co = array('f', bytes(12 * len(ob.data.vertices)))
-        ob.data.vertices.foreach_get('co', co)
-        if not co:
-            continue
-        mn = Vector([min(co[k::3]) for k in range(3)])
-        mx = Vector([max(co[k::3]) for k in range(3)])
-        for x in (mn.x, mx.x):
-            for y in (mn.y, mx.y):
-                for z in (mn.z, mx.z):
-                    p = ob.matrix_world @ Vector((x, y, z))
-                    for k in range(3):
-                        lo[k], hi[k] = min(lo[k], p[k]), max(hi[k], p[k])
-    return max((hi[k] - lo[k] for k in range(3)), default=1.0) if lo[0] < math.inf else 1.0
+    from .live import local_corners
+    pts = [ob.matrix_world @ c for ob in meshes for c in (local_corners(ob, cached) or ())]
+    if not pts:
+        return 1.0
+    return max(max(p[k] for p in pts) - min(p[k] for p in pts) for k in range(3)) or 1.0
 
 
 def length_text(v, scene):
@@ -145,7 +140,6 @@ class Comparison:
         except Exception:
             self.remove()
             raise
-        self.largest = 0.0
 
     def set_tile(self, w, h):
         self.tile_w, self.tile_h = w, h
@@ -161,10 +155,10 @@ class Comparison:
         scale = self.scale.for_frame(largest)
         if scale != self.scale.value:
             self.heat.set_scale(self.stage, scale)
-        self.largest = max(self.largest, largest)
         return largest, scale
 
-    def world_points(self, every=1, visible_only=True):
+    def world_points(self, every=1):
+        """World positions of every column's copies (every n-th vertex) for the current pose: what to frame."""
         dg = self.stage.scene.view_layers[0].depsgraph
         pts = []
         for c in self.columns:
@@ -178,8 +172,7 @@ class Comparison:
     def render_tiles(self, folder, tag):
         """One render a column from the current camera: [(column, Image)]; files folder/KEY_TAG.png."""
         out = []
-        shown = [c for c in self.columns]
-        for c in shown:
+        for c in self.columns:
             for other in self.stage_columns():
                 other.collection.hide_render = other is not c
             path = os.path.join(folder, "%s_%s.png" % (c.key, tag))
@@ -207,7 +200,7 @@ class Comparison:
         return lab.width(self.header(self.heat, 88.8), labels_mod.HEADER_SIZE) + 40 > self.tile_w \
             if self.heat is not None else False
 
-    def legend(self, scale=None):
+    def legend(self):
         if self.heat is None:
             return None
         sc = self.subject.scene
@@ -233,8 +226,6 @@ class Comparison:
             for c in getattr(self, 'columns', ()):
                 for ob in c.objects:
                     try:
-                        from .. import api
-                        from ..skin import output
                         if output.find_modifier(ob) is not None:
                             api.remove(ob)  # drops its bind from Skinlab's cache
                     except ReferenceError:
@@ -622,8 +613,6 @@ def section_figure(comp, bone, dg, w, h, bend):
     reach = 0.5 * fr.length
     src = next((c for c in comp.columns if c.backend == 'skinlab'), None)
     outlines = []
-    from array import array
-    from .. import api
     for name in ('rest', 'LBS', 'DQS', 'COR'):
         lines = []
         for i, ob in enumerate(comp.columns[0].objects if src is None else src.objects):

@@ -191,8 +191,8 @@ def figure(outlines, w, h, bend=True, unit=None):
             if max(max(us) - min(us), max(vs) - min(vs)) < 6.0 * scale:
                 # Collapsed to (nearly) a point: a cross marks where, the key says so.
                 cu.splines.clear()
-                cx, cy, arm = 0.5 * (max(us) + min(us)), 0.5 * (max(vs) + min(vs)), 9.0 * scale
-                for a, b in (((cx - arm, cy - arm), (cx + arm, cy + arm)), ((cx - arm, cy + arm), (cx + arm, cy - arm))):
+                cx, cy, r = 0.5 * (max(us) + min(us)), 0.5 * (max(vs) + min(vs)), 9.0 * scale
+                for a, b in (((cx - r, cy - r), (cx + r, cy + r)), ((cx - r, cy + r), (cx + r, cy - r))):
                     sp = cu.splines.new('POLY')
                     sp.points.add(1)
                     sp.points.foreach_set('co', (a[0], a[1], 8.0 * k * scale, 1.0, b[0], b[1], 8.0 * k * scale, 1.0))

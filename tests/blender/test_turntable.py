@@ -25,7 +25,7 @@ sys.path.insert(0, os.path.join(common.REPO, 'tools'))
 import turntable  # noqa: E402
 from comparison import arm, load, methods  # noqa: E402
 
-W, H = 120, 90  # one tile
+W, H = 150, 90  # one tile (wide enough for a two-line heat header at full size)
 FRAMES = 3
 
 
@@ -178,6 +178,11 @@ class Orbit(unittest.TestCase):
         self.assertTrue(near(column[first], grey, 3 / 255), 'no render under the band: %r' % (column[first],))
         self.assertEqual(b1 - b0 - first, H, 'the render is not whole under its band')
         self.assertGreaterEqual(text_height(im, b0, b0 + first), 12)
+        # Every tile of the row starts on the same row, whatever its header's lines.
+        for k in range(3):
+            col_k = [r[k * (W + compare().layout.GAP) + W // 2] for r in rows(im, b0, b1)]
+            self.assertTrue(near(col_k[first], grey, 3 / 255) and near(col_k[first - 1], lab.BAND_BG[:3]),
+                            'tile %d does not start where the first does' % k)
 
     def test_columns_differ_at_twisted_joint(self):
         tiles = os.path.join(self.out, 'tiles')
