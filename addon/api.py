@@ -162,6 +162,8 @@ def remove(obj):
     output.remove_modifier(obj)
     if obj.mode != 'EDIT':
         output.remove_attribute(obj.data)
+    from .compare import live  # the live difference view goes with the skinning it compares
+    live.forget(obj)
     skins.drop(obj)
     batch.changed()
     obj.skinlab.armature = None

@@ -127,6 +127,15 @@ def _toggled(self, context):
         _bounds.pop(obj.name, None)
 
 
+def forget(obj):
+    """Turn the view off for obj (Skinlab's Remove: nothing left to compare)."""
+    s = settings(obj)
+    if s is not None and s.show:
+        s.show = False
+    elif difference.find_modifier(obj) is not None:
+        difference.remove(obj)
+
+
 def _changed(self, context):
     obj = self.id_data
     if self.show and difference.find_modifier(obj) is not None:

@@ -171,6 +171,14 @@ class Live(unittest.TestCase):
         self.assertEqual(sorted(during), ['DQS', 'LBS'])
         self.assertTrue(p[0] > 0.6 and p[0] > p[1] + 0.3 and p[2] < 0.3, 'the twisted joint is not red: %r' % (p,))
 
+    def test_remove_takes_the_view_along(self):
+        self.mesh.skinlab_difference.show = True
+        self.assertIsNotNone(self.diff.find_modifier(self.mesh))
+        self.sk.remove(self.mesh)
+        self.assertFalse(self.mesh.skinlab_difference.show)
+        self.assertIsNone(self.diff.find_modifier(self.mesh))
+        self.assertNotIn(self.diff.COMPARE_ATTR, self.mesh.data.attributes)
+
     def test_refused_without_skinlab(self):
         self.sk.remove(self.mesh)
         self.mesh.skinlab_difference.show = True
