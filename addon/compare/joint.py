@@ -2,7 +2,6 @@
 """The joint a close-up looks at: finding the elbow, bending and twisting it, and its frame in world space."""
 import math
 
-import bpy
 from mathutils import Quaternion, Vector
 
 
@@ -105,11 +104,6 @@ class Frame:
             return b.normalized()
         return self.hinge.cross(self.fore).normalized()
 
-    def mitre_normal(self):
-        """The normal of the plane that halves the bend (at rest, the limb's own cross-section)."""
-        n = self.fore - self.up
-        return n.normalized() if n.length > 1e-6 else self.fore
-
     def bend_view(self, toward_inside=65.0):
         """Camera direction for a bend: from the side (along the hinge), turned toward the inside of the elbow
         by toward_inside degrees so that the inner crease faces the camera."""
@@ -129,6 +123,3 @@ class Frame:
         d = self.fore * math.cos(a) + (side * 0.8 + up * 0.6).normalized() * math.sin(a)
         return d.normalized()
 
-
-def depsgraph_of(scene):
-    return scene.view_layers[0].depsgraph if scene is not None else bpy.context.evaluated_depsgraph_get()
