@@ -119,15 +119,6 @@ class Plan:
 
 
 _generation = 0
-_written = set()  # keys of the meshes written since the last depsgraph update
-
-
-def take_written():
-    """The meshes the driver wrote since the last call (their update is the echo of our own write)."""
-    out = set(_written)
-    _written.clear()
-    return out
-
 _skins = {}  # scene key -> (generation, object count, [objects with a Skinlab modifier])
 
 
@@ -376,4 +367,3 @@ def _run(todo, depsgraph):
 
 def _write(p):
     p.entry.write(p.obj, p.out)  # the skin's own writer (it checks the vertex count)
-    _written.add(("Mesh", p.mesh.name_full))

@@ -42,9 +42,8 @@ def update_scene(scene, depsgraph, force=False):
 
 
 def _updated_keys(depsgraph):
-    """Keys of the original IDs this update touched, the subset whose geometry changed, and the subset whose
-    transform changed."""
-    ids, geometry, moved = set(), set(), set()
+    """Keys of the original IDs this update touched, and the subset whose geometry changed."""
+    ids, geometry = set(), set()
     for u in depsgraph.updates:
         idb = u.id
         orig = getattr(idb, "original", idb)
@@ -54,9 +53,7 @@ def _updated_keys(depsgraph):
         ids.add(k)
         if u.is_updated_geometry:
             geometry.add(k)
-        if u.is_updated_transform:
-            moved.add(k)
-    return ids, geometry, moved
+    return ids, geometry
 
 
 def _key(idb):
@@ -84,8 +81,7 @@ def on_depsgraph_update(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
-        ids, geometry, moved = _updated_keys(depsgraph)
-        ours = batch.take_written()  # meshes the batch wrote since the last update: their echo is ours
+        ids, geometry = _updated_keys(depsgraph)
         if not ids:
             return
         _restore_orphans(scene, ids)
@@ -103,10 +99,11 @@ def on_depsgraph_update(scene, depsgraph=None):
             if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
                 skins.get(obj).invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
             k = skins.key_of(obj)
-            # A pose edit updates the armature's data too: the batch checks the rest itself (batch._pose).
-            echo = _key(obj.data) in ours and _key(obj) not in moved
-            if not echo and (_key(obj) in ids or _key(obj.data) in ids):
-                batch.forget(k)  # more than the pose changed: the full update again
+            # A pose edit updates the armature's data too: the batch checks the rest itself (batch._pose). Anything
+            # that touched the object or its mesh (a vertex group renamed, a modifier changed, our own write seen
+            # again) takes the skin through the full update once.
+            if _key(obj) in ids or _key(obj.data) in ids:
+                batch.forget(k)
             touched_keys.add(k)
         if touched_keys:
             batch.frame(scene, depsgraph, only=touched_keys)
