@@ -12,9 +12,9 @@ its own checks and its own trip through the library. Here, a frame:
 4. each skin writes its attribute; one whose item failed (a NaN pose, a bad size) reports its own error and leaves
    the fast path, and the others are written.
 
-A skin joins the fast path after driver.update (Skin.update) has run its full checks on it (modifier stack, armature, shared
-meshes, bind signature) and deformed it; it leaves it whenever something could change those checks: a depsgraph
-update touching the object, its mesh or its armature's data, undo, redo, loading a file, a mode change, a different
+A skin joins the fast path after driver.update (Skin.update) has run its full checks on it (modifier stack,
+armature, shared meshes, bind signature) and deformed it; it leaves it whenever something could change those
+checks: a depsgraph update touching the object or its mesh, undo, redo, loading a file, a mode change, a different
 modifier count, a new placement, a pose with another bone count, an armature whose rest or Deform flags changed.
 Skins the fast path does not take (Skin.batchable) go through Skin.update every frame, as before: B-Bones, a
 placement that is no similarity, meshes shared by several objects, BLEND or COR binds that are not ready, DQS binds
@@ -42,13 +42,12 @@ _batch = []    # the plans in _items, in order, as of the last call
 
 class _Arm:
     """One armature's pose this frame: matrices of every pose bone (column-major 16 floats each)."""
-    __slots__ = ("key", "n_pose", "buf", "last", "changed", "error", "frame_id", "names", "arm_world", "rest",
-                 "deform", "rest_last")
+    __slots__ = ("key", "n_pose", "buf", "last", "changed", "error", "frame_id", "arm_world", "rest", "deform",
+                 "rest_last")
 
-    def __init__(self, key, n_pose, names):
+    def __init__(self, key, n_pose):
         self.key = key
         self.n_pose = n_pose
-        self.names = names
         self.buf = array('f', bytes(64 * n_pose))
         self.last = None
         self.changed = True
@@ -163,7 +162,7 @@ def _pose(arm, depsgraph, frame_id):
         bones = arm_eval.pose.bones
         n = len(bones)
         if a is None or a.n_pose != n:
-            a = _arms[key] = _Arm(key, n, None)
+            a = _arms[key] = _Arm(key, n)
             for p in list(_plans.values()):
                 if p.arm_key == key:
                     del _plans[p.key]  # their pose source pointed at the old buffer
@@ -188,7 +187,7 @@ def _pose(arm, depsgraph, frame_id):
             a.rest_last = r
     except (AttributeError, ReferenceError, RuntimeError, TypeError) as ex:
         if a is None:
-            a = _arms[key] = _Arm(key, 0, None)
+            a = _arms[key] = _Arm(key, 0)
         a.error = "cannot read the pose of '%s': %s" % (getattr(arm, "name", "?"), ex)
     b = a.buf.tobytes()
     a.changed = b != a.last

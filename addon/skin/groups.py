@@ -8,8 +8,8 @@ group; the library then turns the dense arrays into CSR influences (skl_sparsify
 BLENDER-NOTES.md: 8 groups on 1M vertices, 1.9 s by the loop against 0.06 s this way on 5.2 (0.66 s / 0.28 s on 3.4).
 
 What it takes: adding modifiers and evaluating the depsgraph, which a handler must not do. So this runs from
-operators and the API (skinlab.add, add_many), never from a frame or depsgraph handler, and for many objects at once: every
-object gets its modifier, one view_layer.update() evaluates them all (Blender spreads the objects over its threads),
+operators and the API (skinlab.add, add_many), never from a frame or depsgraph handler, and for many objects at
+once: every object gets its modifier, one view_layer.update() evaluates them all (Blender spreads the objects over its threads),
 then each is read and everything is put back. The weights read are the vertex groups' own: every other modifier is
 switched off for the read (shape keys do not change weights). An object this cannot serve (linked from a library,
 in Edit Mode, no groups to read) is left to the loop in gather.influences.
