@@ -11,8 +11,9 @@
 # tool). Exits non-zero if either command failed. Needs root, debootstrap and git on this machine; takes a long
 # time (tens of minutes: the packages, two Blender chroots, every test) and about 8 GB under --root.
 #
-# The root gets this machine's /etc/resolv.conf and its apt setting that accepts the mirror's snapshot dates
-# (Acquire::Check-Valid-Until false), the two facts of this network a fresh machine here also has. Mounts (/proc,
+# The root gets this machine's /etc/resolv.conf, its apt setting that accepts the mirror's snapshot dates
+# (Acquire::Check-Valid-Until false) and its local certificate authorities (/usr/local/share/ca-certificates),
+# the facts of this network a fresh machine here also has. Mounts (/proc,
 # /sys, /dev) live in a private mount namespace, so they go away with it.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -50,6 +51,12 @@ debootstrap --variant=minbase bookworm "$ROOT" "$MIRROR" > "$LOGS/debootstrap.lo
   tail -n 20 "$LOGS/debootstrap.log"; exit 1; }
 echo 'Acquire::Check-Valid-Until "false";' > "$ROOT/etc/apt/apt.conf.d/99snapshot-mirror"
 cp -L /etc/resolv.conf "$ROOT/etc/resolv.conf"
+# This network's TLS proxy signs with certificate authorities this machine trusts (npm reaches the registry through
+# it): the root trusts them too once its ca-certificates package is installed, as a fresh machine here does.
+if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
+  mkdir -p "$ROOT/usr/local/share/ca-certificates"
+  cp /usr/local/share/ca-certificates/*.crt "$ROOT/usr/local/share/ca-certificates/"
+fi
 for t in python3 cc blender valgrind clang npm; do  # it must really be bare
   if chroot "$ROOT" /usr/bin/env PATH=/usr/sbin:/usr/bin:/sbin:/bin sh -c "command -v $t" >/dev/null; then
     echo "bare-check: the minbase root already has $t" >&2; exit 1; fi
@@ -86,18 +93,18 @@ for c in $ONLY; do
   read -r rc secs < "$LOGS/$c.result"
   log="$LOGS/$c.log"
   echo "./build.sh $c: exit $rc, $secs s"
-  grep -E '^build.sh: (installing|fetching|set-up)' "$log" | sed 's/^/  /' | cut -c1-200
+  { grep -E '^build.sh: (installing|fetching|set-up)' "$log" || true; } | sed 's/^/  /' | cut -c1-200
   case "$c" in
     demo)
-      grep -E '^demo: done' "$log" | sed 's/^/  /'
+      { grep -E '^demo: done' "$log" || true; } | sed 's/^/  /'
       n=$(find "$ROOT/root/skinlab/out" -name contact_sheet.png 2>/dev/null | wc -l)
       echo "  contact sheets in out/: $n"
       [ "$rc" = 0 ] && [ "$n" -gt 0 ] || status=1
       ;;
     test)
       # the closing line of each stage, and any skip (under a bare root nothing may be missing)
-      grep -E '^(tests/c/run.sh all: OK|[0-9]+ passed, [0-9]+ failed|run.sh: .* skipped|build.sh test: .*)' "$log" |
-        sed 's/^/  /'
+      { grep -E '^(tests/c/run.sh all: OK|[0-9]+ passed, [0-9]+ failed|run.sh: .* skipped|build.sh test: .*)' "$log" ||
+        true; } | sed 's/^/  /'
       skips=$(grep -Ec '(\<[1-9][0-9]* skipped|skipped=[1-9]|\.\.\. skipped|SKIPPED)' "$log" || true)
       echo "  lines reporting skipped tests: $skips"
       [ "$rc" = 0 ] && [ "$skips" = 0 ] || status=1
