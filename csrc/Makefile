@@ -38,12 +38,14 @@ TEST_SRC := $(ROOT)/tests/c/test_skinlab.c
 FUZZ_SRC := $(ROOT)/tests/fuzz/fuzz_skinlab.c
 METHODS_SRC := $(ROOT)/tests/c/test_methods.c
 BATCH_SRC := $(ROOT)/tests/c/test_batch.c
+STACK_SRC := $(ROOT)/tests/c/test_stack.c
 
 .PHONY: all lib test test-asan fuzz clean dist
 all: lib
 lib: $(LIB)
-test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods $(BUILD)/tests/test_batch
-test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan $(BUILD)/tests/test_batch_asan
+test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods $(BUILD)/tests/test_batch $(BUILD)/tests/test_stack
+test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan $(BUILD)/tests/test_batch_asan \
+  $(BUILD)/tests/test_stack_asan
 fuzz: $(BUILD)/tests/fuzz_skinlab
 
 $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
@@ -82,6 +84,15 @@ $(BUILD)/tests/test_batch: $(BATCH_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/sk
 $(BUILD)/tests/test_batch_asan: $(BATCH_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(BATCH_SRC) $(SOURCES) -o $@ $(LIBS)
+# The Armature modifier around the skinning (tests/c/test_stack.c), built like the two above.
+$(BUILD)/tests/test_stack: $(STACK_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/skinlab.h
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(STACK_SRC) -o $@ \
+	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
+
+$(BUILD)/tests/test_stack_asan: $(STACK_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(BASE) -O1 -g $(SAN) $(STACK_SRC) $(SOURCES) -o $@ $(LIBS)
 
 $(BUILD)/tests/fuzz_skinlab: $(FUZZ_SRC) $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)

@@ -303,6 +303,95 @@ SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const f
                                      const uint32_t *group_bone, size_t n_bones, uint32_t *out_offsets,
                                      uint32_t *out_bones, float *out_weights, size_t capacity, size_t *out_count);
 
+/* ---- The Armature modifier around the skinning (stack.c) ----
+ * Blender's Armature modifier skins the positions that come into it (after the shape keys and the modifiers before
+ * it), not the mesh's own coordinates; masks its effect by a vertex group; with Multi Modifier mixes with the
+ * previous Armature modifier's result; and can weigh bones by their envelopes. These calls do the same around a
+ * bind. Every method's result at a vertex is an affine map of that vertex's input position, fixed by the weights
+ * and the pose (B-Bone splits and envelope weights depend on the positions: the caller makes them first, e.g. with
+ * skl_envelope_weights, and binds). */
+
+/* skl_stack.mix: how the result is mixed with what came into the modifier ("in"); m is the vertex's mask weight
+ * (Invert already applied; 1 without a mask). */
+#define SKL_MIX_MASK 0u      /* out = in + m (skin(in) - in) */
+#define SKL_MIX_MULTI 1u     /* Multi Modifier, Blender 4.x: out = (1 - m) in + m skin(first) */
+#define SKL_MIX_MULTI_OLD 2u /* Multi Modifier, Blender 3.4: out = m in + (1 - m) skin(first) */
+
+/* What comes into the skinning and how its result is mixed. Zero-initialise, then set what you need. All positions
+ * here are 3 floats a vertex in mesh space (the space of to_mesh's output). */
+typedef struct skl_stack {
+    /* skl_deform_stack: what comes into the modifier (3n): with SKL_MIX_MASK the positions to skin in place of the
+     * bind's rest (NULL = the rest); with a Multi Modifier mix the previous result (required). */
+    const float *input;
+    /* n weights in [0, 1], or NULL = 1 for every vertex. */
+    const float *mask;
+    /* SKL_MIX_MULTI*: the positions the first Armature modifier of the Multi Modifier chain was given (3n), which
+     * the skinning deforms; NULL = the bind's rest. Must be NULL with SKL_MIX_MASK. */
+    const float *first;
+    /* Optional 3x4 row-major: the bind's space to mesh space (a bind made in armature space). Entries up to 1e6 in
+     * magnitude, its 3x3 part invertible with |det| > 1e-9 * (largest entry)^3 (else SKL_ERR_OUT_OF_RANGE or
+     * SKL_ERR_OPTIONS). NULL: the bind is in mesh space. */
+    const float *to_mesh;
+    uint32_t mix;      /* SKL_MIX_* */
+    uint32_t reserved; /* must be 0 */
+} skl_stack;
+
+/* The modifier's result for what comes into it (stack->input): SKL_MIX_MASK skins the input (or the bind's rest)
+ * and mixes by the mask, out = in + m (skin(in) - in); the Multi Modifier mixes skin stack->first (or the rest) and
+ * mix it with the input, the previous result, as skl_stack.mix says.
+ * Reads: bone_matrices[12*n_bones], the bind, *stack. Positions must be finite with magnitudes up to
+ *        SKL_MAX_ABS_VALUE; mask weights in [0, 1].
+ * Writes: out_positions[3*n_vertices] (must not overlap any input). Same errors as skl_deform, and
+ *         SKL_ERR_OPTIONS for a bad mix, reserved or a singular to_mesh. */
+SKL_API int32_t skl_deform_stack(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
+                                 size_t n_bones, const skl_stack *stack, float *out_positions, size_t n_vertices);
+
+/* Per vertex, the affine map from whatever position comes in (p) to the modifier's result:
+ *   out(p) = out_x * p.x + out_y * p.y + out_z * p.z + out_t      (each output 3n: one column a vertex)
+ * SKL_MIX_MASK: I + m (S - I), S the skinning's own map at the vertex (measured from the bind's rest and three
+ *   offsets of it through the same kernels as skl_deform, so it is the same method, signs and SIMD level);
+ * SKL_MIX_MULTI: columns (1 - m) I, out_t = m skin(first); SKL_MIX_MULTI_OLD: columns m I, out_t = (1 - m)
+ *   skin(first).
+ * stack->input must be NULL. Costs 4 deforms (1 with a Multi Modifier mix). The four outputs must not overlap each
+ * other or any input. Errors as skl_deform_stack. */
+SKL_API int32_t skl_deform_affine(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
+                                  size_t n_bones, const skl_stack *stack, float *out_x, float *out_y, float *out_z,
+                                  float *out_t, size_t n_vertices);
+
+/* skl_envelope.flags */
+#define SKL_ENVELOPE_DEFORM 1u   /* the bone deforms by its envelope (Blender: a deform bone) */
+#define SKL_ENVELOPE_MULTIPLY 2u /* its vertex-group weights are multiplied by the envelope (use_envelope_multiply) */
+
+/* One bone's envelope, in armature space (Blender's rest head_local / tail_local). */
+typedef struct skl_envelope {
+    float head[3], tail[3];
+    float head_radius, tail_radius; /* >= 0 */
+    float distance;                 /* the falloff past the radius (envelope_distance), >= 0 */
+    float weight;                   /* envelope_weight, >= 0 */
+    uint32_t bone;                  /* the bind's bone index it deforms with; each bone at most once */
+    uint32_t flags;                 /* SKL_ENVELOPE_* */
+} skl_envelope;
+
+/* The influences Blender's Armature modifier uses for each vertex at the given positions:
+ * - a vertex with an entry in offsets / bone_indices / weights (its groups of deform bones, zero weights kept)
+ *   keeps them, each multiplied by its bone's envelope factor where that bone has SKL_ENVELOPE_MULTIPLY;
+ * - any other vertex, when use_envelopes is 1: one entry a SKL_ENVELOPE_DEFORM envelope whose factor times weight
+ *   is > 0, in the order of envelopes[] (Blender's pose-channel order);
+ * where the factor is Blender's: 1 inside the radius (interpolated head to tail, spherical past the ends), then
+ * 1 - (d / distance)^2 over the distance, 0 beyond, measured from to_armature (3x4, NULL = identity) times the
+ * position. offsets may be NULL (no vertex groups: every vertex uses the envelopes).
+ * Reads: positions[3*n_vertices]; offsets[n_vertices+1], bone_indices / weights [offsets[n_vertices]] (weights
+ *        finite, >= 0); envelopes[n_envelopes] (n_envelopes <= n_bones; values finite, radii, distance and weight
+ *        >= 0).
+ * Writes: *out_count = the entries of the result. With out_offsets, out_bones and out_weights all NULL only the
+ *        count; otherwise all three: out_offsets[n_vertices+1], out_bones / out_weights[capacity], and
+ *        SKL_ERR_INVALID_SIZE (nothing written) when capacity is below the count. */
+SKL_API int32_t skl_envelope_weights(size_t n_vertices, const float *positions, const float *to_armature,
+                                     const uint32_t *offsets, const uint32_t *bone_indices, const float *weights,
+                                     size_t n_bones, size_t n_envelopes, const skl_envelope *envelopes,
+                                     uint32_t use_envelopes, uint32_t *out_offsets, uint32_t *out_bones,
+                                     float *out_weights, size_t capacity, size_t *out_count);
+
 #ifdef __cplusplus
 }
 #endif

@@ -278,8 +278,8 @@ int32_t skl_deform_prepare(const skl_tables *t, uint32_t simd, const skl_bind *b
     return SKL_OK;
 }
 
-static int32_t deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m,
-                             size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices)
+int32_t skl_deform_locked(skl_context *ctx, const skl_bind *bind, int32_t method, const float *m, size_t n_bones,
+                          float *out_pos, float *out_nrm, size_t n_vertices)
 {
     const skl_tables t = {ctx->mats, ctx->dqs, ctx->scales, ctx->pair_dqs, ctx->bone_scaled, ctx->suspect,
                           ctx->sigma};
@@ -297,7 +297,7 @@ SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t metho
     if (!ctx) return SKL_ERR_NULL_ARGUMENT;
     /* One call at a time: a second caller is told so instead of racing on the scratch tables. */
     if (!skl_mutex_trylock(&ctx->call_lock)) return SKL_ERR_BUSY;
-    int32_t rc = deform_locked(ctx, bind, method, bone_matrices, n_bones, out_positions, out_normals, n_vertices);
+    int32_t rc = skl_deform_locked(ctx, bind, method, bone_matrices, n_bones, out_positions, out_normals, n_vertices);
     skl_mutex_unlock(&ctx->call_lock);
     return rc;
 }

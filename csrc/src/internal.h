@@ -164,6 +164,11 @@ struct skl_context {
     size_t batch_work_cap; /* bytes */
 };
 
+/* context.c: skl_deform with ctx's call lock already held (stack.c runs it on copies of a bind whose rest is
+ * swapped for other positions). */
+int32_t skl_deform_locked(skl_context *ctx, const struct skl_bind *bind, int32_t method, const float *m,
+                          size_t n_bones, float *out_pos, float *out_nrm, size_t n_vertices);
+
 /* pool.c */
 int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads);
 void skl_pool_stop(skl_pool *pool);

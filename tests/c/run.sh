@@ -51,6 +51,14 @@ run_plain() {
     check_summary "$OUT/batch-$level.log"
     tail -n 1 "$OUT/batch-$level.log"
   done
+  echo "== C tests of the Armature modifier's stack (plain, then SKINLAB_SIMD=avx2 and scalar)"
+  build/tests/test_stack 2>&1 | tee "$OUT/stack.log"
+  check_summary "$OUT/stack.log"
+  for level in avx2 scalar; do
+    SKINLAB_SIMD=$level build/tests/test_stack > "$OUT/stack-$level.log" 2>&1 || { cat "$OUT/stack-$level.log"; return 1; }
+    check_summary "$OUT/stack-$level.log"
+    tail -n 1 "$OUT/stack-$level.log"
+  done
 }
 
 run_asan() {
@@ -68,6 +76,10 @@ run_asan() {
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     build/tests/test_batch_asan 2>&1 | tee "$OUT/batch-asan.log"
   check_summary "$OUT/batch-asan.log"
+  ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/test_stack_asan 2>&1 | tee "$OUT/stack-asan.log"
+  check_summary "$OUT/stack-asan.log"
 }
 
 run_valgrind() {
@@ -82,6 +94,9 @@ run_valgrind() {
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
     build/tests/test_batch 2>&1 | tee "$OUT/batch-valgrind.log"
   check_summary "$OUT/batch-valgrind.log"
+  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+    build/tests/test_stack 2>&1 | tee "$OUT/stack-valgrind.log"
+  check_summary "$OUT/stack-valgrind.log"
 }
 
 # One test program of another platform at its default SIMD level and with SKINLAB_SIMD=scalar: "$1" names the

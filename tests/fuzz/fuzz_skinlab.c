@@ -49,6 +49,45 @@ static void count(unsigned long *t, int32_t rc)
     t[rc >= 0 && rc < SKL_RESULT_COUNT_ ? rc : SKL_RESULT_COUNT_]++;
 }
 
+/* The Armature modifier's stack around a bind (stack.c): a fuzzed mask, mix, first input and space; a result must be
+ * finite, an error must leave every output as it was. */
+static void stack_calls(reader *r, const skl_bind *b, int method, const float *mats, size_t n_bones,
+                        const float *pos, const float *space, size_t n, int ctx_i)
+{
+    const uint8_t how = u8(r), mode = u8(r);
+    float *mask = malloc(n * sizeof(float)), *out[4];
+    for (int i = 0; i < 4; i++) out[i] = malloc(3 * n * sizeof(float));
+    if (!mask || !out[0] || !out[1] || !out[2] || !out[3]) abort();
+    for (size_t v = 0; v < n; v++) mask[v] = (mode & 1) ? f32(r, mode) : (float)u8(r) / 255.0f;
+    skl_stack st;
+    memset(&st, 0, sizeof st);
+    st.mask = (how & 1) ? mask : NULL;
+    st.to_mesh = (how & 2) ? space : NULL;
+    st.mix = (how >> 2) % 4u; /* 3 is no mix */
+    st.first = (how & 0x10) ? pos : NULL;
+    st.reserved = (how & 0x80) && (mode & 0x80);
+    for (int pass = 0; pass < 2; pass++) {
+        for (int i = 0; i < 4; i++) memset(out[i], 0x5A, 3 * n * sizeof(float));
+        int32_t rc;
+        if (pass == 0) {
+            rc = skl_deform_affine(g_ctx[ctx_i], b, method, mats, n_bones, &st, out[0], out[1], out[2], out[3], n);
+        } else {
+            st.input = (how & 0x20) ? pos : NULL;
+            rc = skl_deform_stack(g_ctx[ctx_i], b, method, mats, n_bones, &st, out[0], n);
+        }
+        const int outs = pass == 0 ? 4 : 1;
+        for (int i = 0; i < outs; i++)
+            for (size_t k = 0; k < 3 * n; k++) {
+                if (rc == SKL_OK && !isfinite(out[i][k])) abort();
+                uint32_t bits;
+                memcpy(&bits, out[i] + k, sizeof bits);
+                if (rc != SKL_OK && bits != 0x5A5A5A5Au) abort();
+            }
+    }
+    free(mask);
+    for (int i = 0; i < 4; i++) free(out[i]);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -149,6 +188,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             for (size_t i = 0; i < 3 * n * sizeof(float); i++)
                 if (c[i] != 0x5A) abort();
         }
+        stack_calls(&r, b, method, mats, n_bones, pos, rest, n, ctx_i);
         skl_bind_destroy(b);
     }
     free(pos);
