@@ -85,7 +85,7 @@ def unregister():
 
 # The setups Skinlab claims to skin as Blender does (words the soak tester, tests/soak/, holds it to); a setup not
 # named here is refused with a message.
-SUPPORTS = frozenset()
+SUPPORTS = frozenset(("deformers_before", "armature_options"))
 
 # The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
 from .api import SkinlabError, add, add_many, remove, rebind, deform, status, frame_stats  # noqa: E402,F401

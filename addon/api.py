@@ -7,7 +7,7 @@ import bpy
 
 from .core import native
 from .core.native import SkinlabError
-from .skin import batch, driver, groups, inputs, output, skins
+from .skin import batch, driver, groups, inputs, output, skins, stack
 from .skin.skins import armature_of  # noqa: F401 (skinlab.api.armature_of)
 from .ui import props
 
@@ -76,10 +76,9 @@ def _check_add(obj, method, armature):
     arm_mod = inputs.armature_modifier_for(obj, arm)
     if arm_mod is None and obj.skinlab.saved_object == arm:
         arm_mod = output.stood_in_modifier(obj)  # already standing in, its armature detached
-    problem = output.stack_problem(obj, output.find_modifier(obj), arm_mod)
-    if problem:
-        raise SkinlabError(problem)
+    stack_plan = stack.plan(obj, arm, output.find_modifier(obj), arm_mod)  # raises for what Skinlab cannot do
     skins.check_shared_mesh(obj, arm, method)
+    skins.get(obj).plan = stack_plan
     return method, arm, arm_mod
 
 
@@ -88,7 +87,7 @@ def _trial(obj, plan, depsgraph):
     object stays as it was."""
     method, arm, _ = plan
     skin = skins.get(obj)
-    skin.deform(obj, method, skin.pose(obj, arm, depsgraph))
+    skin.result(obj, method, skin.pose(obj, arm, depsgraph))
 
 
 def _commit(obj, plan):
@@ -162,6 +161,7 @@ def remove(obj):
     output.remove_modifier(obj)
     if obj.mode != 'EDIT':
         output.remove_attribute(obj.data)
+        stack.remove_maps(obj.data)
     from .compare import live  # the live difference view goes with the skinning it compares
     live.forget(obj)
     skins.drop(obj)
@@ -184,13 +184,21 @@ def rebind(obj):
 
 def deform(obj, depsgraph=None, method=None):
     """The skinned positions of obj for the current frame: array('f') of 3N mesh-local coordinates. Changes nothing
-    in the scene. method: 'LBS', 'DQS', 'BLEND' or 'COR' (default: obj.skinlab.method)."""
+    in the scene. method: 'LBS', 'DQS', 'BLEND' or 'COR' (default: obj.skinlab.method).
+
+    Where the skinning's input is what modifiers before it leave (or a Multi Modifier mixes with another Armature
+    modifier's result), only Blender's evaluation has that input: it is read from the evaluated mesh, where
+    Skinlab's modifier keeps it, and before Skinlab's modifier has run this raises SkinlabError saying so."""
     obj = _mesh_object(obj)
     method = _method(method or obj.skinlab.method)
     if depsgraph is None:
         depsgraph = bpy.context.evaluated_depsgraph_get()
     skin = skins.get(obj)
-    return skin.deform(obj, method, skin.pose(obj, skins.armature_of(obj), depsgraph))
+    arm = skins.armature_of(obj)
+    arm_mod = output.stood_in_modifier(obj) or inputs.armature_modifier_for(obj, arm)
+    skin.plan = stack.plan(obj, arm, output.find_modifier(obj), arm_mod)
+    skin.depsgraph = depsgraph  # where an AFFINE plan's deform reads what came into Skinlab's modifier
+    return skin.deform(obj, method, skin.pose(obj, arm, depsgraph))
 
 
 def status(obj):

@@ -57,10 +57,9 @@ def bake_pc2(obj, filepath, frame_start=None, frame_end=None, method=None, scene
     if live is None:
         raise SkinlabError("'%s' has no Skinlab modifier: add Skinlab first (the bake records what Skinlab shows)"
                            % obj.name)
-    bad = output.geometry_changers_before(obj, live)
-    if bad:
-        raise SkinlabError("modifier %s comes before Skinlab and may change the vertex count: move it below "
-                           "Skinlab" % ", ".join(bad))
+    # What the stack before Skinlab may hold is what Skinlab may skin (skinlab.deform raises for the rest, before a
+    # byte is written); the Mesh Cache overwrites every position at Skinlab's place, so a deformer before it is
+    # baked in once.
     scene = scene or bpy.context.scene
     frame_start, frame_end = _check_range(scene, frame_start, frame_end)
     path = os.path.abspath(bpy.path.abspath(filepath))

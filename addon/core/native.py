@@ -14,6 +14,7 @@ import struct
 import sys
 import threading
 from array import array
+from collections import namedtuple
 
 ABI_VERSION = 3  # SKL_ABI_VERSION this binding was written against
 # LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
@@ -26,6 +27,10 @@ CONTEXT_FORCE_SCALAR = 1
 SIMD_NAMES = {0: "scalar", 1: "AVX2", 2: "AVX-512"}
 MAX_BONES = 65535
 MAX_INFLUENCES = 64
+# skl_stack.mix: the Armature modifier's mask (out = in + m (skin(in) - in)), Multi Modifier's mix in Blender 4.x and
+# in 3.4; skl_envelope.flags.
+MIX_MASK, MIX_MULTI, MIX_MULTI_OLD = 0, 1, 2
+ENVELOPE_DEFORM, ENVELOPE_MULTIPLY = 1, 2
 
 # ---- Which build of the library this computer loads -----------------------------------------------------------
 # A package carries one library per platform, in lib/PLATFORM/ next to this file: an extension zip for Blender 4.2+
@@ -162,6 +167,24 @@ class BatchItem(ctypes.Structure):
         ("result", ctypes.c_int32),
     ]
 
+
+class _Stack(ctypes.Structure):
+    # skl_stack
+    _fields_ = [("input", _c_float_p), ("mask", _c_float_p), ("first", _c_float_p), ("to_mesh", _c_float_p),
+                ("mix", ctypes.c_uint32), ("reserved", ctypes.c_uint32)]
+
+
+class _Envelope(ctypes.Structure):
+    # skl_envelope
+    _fields_ = [("head", ctypes.c_float * 3), ("tail", ctypes.c_float * 3), ("head_radius", ctypes.c_float),
+                ("tail_radius", ctypes.c_float), ("distance", ctypes.c_float), ("weight", ctypes.c_float),
+                ("bone", ctypes.c_uint32), ("flags", ctypes.c_uint32)]
+
+
+# One bone's envelope for envelope_weights(): head and tail (3 floats each, armature space), radii, distance,
+# weight, the bind's bone index, ENVELOPE_* flags.
+Envelope = namedtuple("Envelope", "head tail head_radius tail_radius distance weight bone flags")
+
 # name: (restype, argtypes), one entry a function of skinlab.h.
 _SIGNATURES = {
     "skl_abi_version": (ctypes.c_uint32, []),
@@ -185,6 +208,16 @@ _SIGNATURES = {
     "skl_bind_compute_cor": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p,
                                               ctypes.c_float, ctypes.c_float]),
     "skl_bind_has_centers": (ctypes.c_uint32, [ctypes.c_void_p]),
+    "skl_deform_stack": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, ctypes.POINTER(_Stack),
+        _c_float_p, ctypes.c_size_t]),
+    "skl_deform_affine": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, ctypes.POINTER(_Stack),
+        _c_float_p, _c_float_p, _c_float_p, _c_float_p, ctypes.c_size_t]),
+    "skl_envelope_weights": (ctypes.c_int32, [
+        ctypes.c_size_t, _c_float_p, _c_float_p, _c_uint32_p, _c_uint32_p, _c_float_p, ctypes.c_size_t,
+        ctypes.c_size_t, ctypes.POINTER(_Envelope), ctypes.c_uint32, _c_uint32_p, _c_uint32_p, _c_float_p,
+        ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
     "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
     "skl_deform_batch": (ctypes.c_int32, [ctypes.c_void_p, ctypes.POINTER(BatchItem), ctypes.c_size_t]),
     "skl_sparsify_weights": (ctypes.c_int32, [
@@ -366,6 +399,17 @@ class Bind:
     def deform(self, ctx, method, matrices, out=None):
         """Deform by one pose: matrices is array('f') of 12*bone_count (3x4 row-major, rest mesh space to posed
         mesh space). Writes and returns out, array('f') of 3*vertex_count (made if None)."""
+        method, p_mat = self._method_and_matrices(method, matrices)
+        if out is None:
+            out = array("f", bytes(12 * self.vertex_count))
+        p_out = _ptr(out, "f", _c_float_p)
+        _need(out, 3 * self.vertex_count, "output positions")
+        with ctx.lock:
+            _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
+                                        self.vertex_count), "skl_deform")
+        return out
+
+    def _method_and_matrices(self, method, matrices):
         if not self._handle:
             raise SkinlabError("the bind was freed")
         if isinstance(method, str):
@@ -375,14 +419,53 @@ class Bind:
         p_mat = _ptr(matrices, "f", _c_float_p)
         if len(matrices) != 12 * self.bone_count:
             raise SkinlabError("%d matrix floats for %d bones (12 a bone needed)" % (len(matrices), self.bone_count))
+        return method, p_mat
+
+    def _stack(self, input=None, mask=None, first=None, to_mesh=None, mix=MIX_MASK):
+        n = self.vertex_count
+        st = _Stack(None, None, None, None, mix, 0)
+        for name, buf, count in (("input", input, 3 * n), ("mask", mask, n), ("first", first, 3 * n),
+                                 ("to_mesh", to_mesh, 12)):
+            if buf is not None:
+                if len(buf) != count:
+                    raise SkinlabError("%s holds %d values, %d needed" % (name, len(buf), count))
+                setattr(st, name, _ptr(buf, "f", _c_float_p))
+        return st
+
+    def deform_stack(self, ctx, method, matrices, input=None, mask=None, to_mesh=None, out=None, mix=MIX_MASK,
+                     first=None):
+        """The Armature modifier's result for what comes into it (input, array('f') 3N). MIX_MASK: skin input
+        (None = the bind's rest) and mix by mask (array('f') N in [0, 1], None = 1): out = in + m (skin(in) - in).
+        MIX_MULTI / MIX_MULTI_OLD: skin first (None = the bind's rest) and mix with input, the previous result.
+        to_mesh: 3x4 array('f'), the bind's space to mesh space (None: the same). Writes and returns out."""
+        method, p_mat = self._method_and_matrices(method, matrices)
+        st = self._stack(input=input, mask=mask, first=first, to_mesh=to_mesh, mix=mix)
         if out is None:
             out = array("f", bytes(12 * self.vertex_count))
-        p_out = _ptr(out, "f", _c_float_p)
         _need(out, 3 * self.vertex_count, "output positions")
+        p_out = _ptr(out, "f", _c_float_p)
         with ctx.lock:
-            _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
-                                        self.vertex_count), "skl_deform")
+            _check(self._lib.skl_deform_stack(ctx._handle, self._handle, method, p_mat, self.bone_count,
+                                              ctypes.byref(st), p_out, self.vertex_count), "skl_deform_stack")
         return out
+
+    def deform_affine(self, ctx, method, matrices, mask=None, mix=MIX_MASK, first=None, to_mesh=None, outs=None):
+        """Each vertex's affine map from the position that comes in to the result: out(p) = x p.x + y p.y + z p.z
+        + t. Returns (x, y, z, t), four array('f') of 3N (outs, or made). mix: MIX_MASK (mask as deform_stack) or
+        MIX_MULTI / MIX_MULTI_OLD (Multi Modifier, first: the chain's first input, None = the bind's rest)."""
+        method, p_mat = self._method_and_matrices(method, matrices)
+        st = self._stack(mask=mask, first=first, to_mesh=to_mesh, mix=mix)
+        n3 = 3 * self.vertex_count
+        if outs is None or len(outs) != 4:
+            outs = tuple(array("f", bytes(4 * n3)) for _ in range(4))
+        for o in outs:
+            _need(o, n3, "affine map column")
+        ptrs = [_ptr(o, "f", _c_float_p) for o in outs]
+        with ctx.lock:
+            _check(self._lib.skl_deform_affine(ctx._handle, self._handle, method, p_mat, self.bone_count,
+                                               ctypes.byref(st), ptrs[0], ptrs[1], ptrs[2], ptrs[3],
+                                               self.vertex_count), "skl_deform_affine")
+        return outs
 
     def compute_cor(self, ctx, triangles, sigma=0.0, subdivide=0.0):
         """Compute and keep each vertex's centre of rotation (method COR) from the mesh's triangles:
@@ -501,3 +584,49 @@ def transform_points(points, m34, out=None):
         return bind.deform(context(), 'LBS', m34, out)
     finally:
         bind.close()
+
+
+def envelope_weights(positions, to_armature, groups, n_bones, envelopes, use_envelopes):
+    """The influences Blender's Armature modifier uses at positions (array('f') 3N, mesh space): (offsets array('I')
+    N+1, bones array('I'), weights array('f')). to_armature: 3x4 array('f'), mesh space to armature space (None:
+    the same). groups: (offsets, bones, weights) of the vertex groups of deform bones, zero weights kept, or
+    (None, None, None) for vertex groups off; envelopes: Envelope tuples in pose-channel order; use_envelopes: the
+    modifier's Bone Envelopes option."""
+    lib = load()
+    if len(positions) % 3 or not positions:
+        raise SkinlabError("positions hold %d floats, not a positive multiple of 3" % len(positions))
+    n = len(positions) // 3
+    p_pos = _ptr(positions, "f", _c_float_p)
+    p_pre = None
+    if to_armature is not None:
+        _need(to_armature, 12, "to_armature")
+        p_pre = _ptr(to_armature, "f", _c_float_p)
+    offsets, bones, weights = groups
+    p_off = p_bones = p_w = None
+    if offsets is not None:
+        _need(offsets, n + 1, "offsets")
+        m = offsets[n]
+        if max(offsets[:n + 1]) > m:
+            raise SkinlabError("an offset is past offsets[n_vertices] (%d)" % m)
+        _need(bones, m, "bone indices")
+        _need(weights, m, "weights")
+        p_off = _ptr(offsets, "I", _c_uint32_p)
+        p_bones = _ptr(bones, "I", _c_uint32_p) if m else None
+        p_w = _ptr(weights, "f", _c_float_p) if m else None
+    table = (_Envelope * max(1, len(envelopes)))()
+    for i, e in enumerate(envelopes):
+        table[i] = _Envelope((ctypes.c_float * 3)(*e.head), (ctypes.c_float * 3)(*e.tail), e.head_radius,
+                             e.tail_radius, e.distance, e.weight, e.bone, e.flags)
+    count = ctypes.c_size_t(0)
+    args = (n, p_pos, p_pre, p_off, p_bones, p_w, n_bones, len(envelopes), table, 1 if use_envelopes else 0)
+    _check(lib.skl_envelope_weights(*args, None, None, None, 0, ctypes.byref(count)), "skl_envelope_weights")
+    total = count.value
+    out_off = uint_array(bytes(4 * (n + 1)))
+    out_bones = uint_array(bytes(4 * max(1, total)))
+    out_w = array("f", bytes(4 * max(1, total)))
+    _check(lib.skl_envelope_weights(*args, _ptr(out_off, "I", _c_uint32_p), _ptr(out_bones, "I", _c_uint32_p),
+                                    _ptr(out_w, "f", _c_float_p), total, ctypes.byref(count)),
+           "skl_envelope_weights")
+    if total == 0:
+        out_bones, out_w = uint_array(), array("f")
+    return out_off, out_bones, out_w

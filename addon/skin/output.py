@@ -14,10 +14,11 @@ ATTRIBUTE = "skinlab_position"
 MODIFIER = "Skinlab"
 NODE_GROUP = "Skinlab"
 _MARK = "skinlab_node_group"  # custom property that tells our node group from a user's one with the same name
+_AFFINE_MARK = "skinlab_affine_node_group"  # the same for stack.py's node group (the AFFINE output mode)
 
-# What a modifier before Skinlab does to the mesh Skinlab overwrites. Skinlab skins the mesh's own coordinates with
-# its own weights, so anything before it that moves vertices or edits weights would be lost; anything else may
-# change the vertex count, and the attribute would no longer line up with the points.
+# What a modifier before Skinlab does to the mesh (stack.py reads the stack with these): one that moves vertices is
+# skinned as Blender skins it; one that edits weights would change what Skinlab reads from the vertex groups; any
+# other may change the vertex count, and Skinlab's attributes would no longer line up with the points.
 MOVES_VERTICES = frozenset((
     'ARMATURE', 'CAST', 'CURVE', 'DISPLACE', 'HOOK', 'LAPLACIANDEFORM', 'LATTICE', 'MESH_DEFORM', 'SHRINKWRAP',
     'SIMPLE_DEFORM', 'SMOOTH', 'CORRECTIVE_SMOOTH', 'LAPLACIANSMOOTH', 'SURFACE_DEFORM', 'WARP', 'WAVE', 'MESH_CACHE',
@@ -28,7 +29,7 @@ HARMLESS = frozenset(('NORMAL_EDIT', 'WEIGHTED_NORMAL', 'UV_PROJECT', 'UV_WARP')
 DEFORM_ONLY = MOVES_VERTICES | EDITS_WEIGHTS | HARMLESS  # the vertex count is the same after these
 
 
-def _new_socket(ng, name, in_out):
+def new_geometry_socket(ng, name, in_out):
     if hasattr(ng, "interface"):  # 4.0+
         ng.interface.new_socket(name=name, in_out=in_out, socket_type='NodeSocketGeometry')
     elif in_out == 'INPUT':  # 3.x
@@ -37,7 +38,7 @@ def _new_socket(ng, name, in_out):
         ng.outputs.new('NodeSocketGeometry', name)
 
 
-def _vector_output(node):
+def vector_output(node):
     # 3.4's Named Attribute node has five outputs named "Attribute"; the enabled VECTOR one is ours.
     for sock in node.outputs:
         if sock.type == 'VECTOR' and sock.enabled:
@@ -46,18 +47,20 @@ def _vector_output(node):
 
 
 def _valid_group(ng):
-    return ng is not None and ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1
+    """One of Skinlab's node groups: the positions one (node_group()) or stack.py's affine one."""
+    return (ng is not None and ng.bl_idname == 'GeometryNodeTree'
+            and (ng.get(_MARK) == 1 or ng.get(_AFFINE_MARK) == 1))
 
 
 def node_group():
     """Our node group: Group Input -> Set Position (Position = Named Attribute) -> Group Output."""
     for ng in bpy.data.node_groups:
-        if _valid_group(ng) and ng.library is None:
+        if ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1 and ng.library is None:
             return ng
     ng = bpy.data.node_groups.new(NODE_GROUP, 'GeometryNodeTree')
     ng[_MARK] = 1
-    _new_socket(ng, "Geometry", 'INPUT')
-    _new_socket(ng, "Geometry", 'OUTPUT')
+    new_geometry_socket(ng, "Geometry", 'INPUT')
+    new_geometry_socket(ng, "Geometry", 'OUTPUT')
     if hasattr(ng, "is_modifier"):
         ng.is_modifier = True
     nodes, links = ng.nodes, ng.links
@@ -69,7 +72,7 @@ def node_group():
     attr.inputs["Name"].default_value = ATTRIBUTE
     gin.location, attr.location, setpos.location, gout.location = (-400, 0), (-400, -150), (-150, 0), (100, 0)
     links.new(gin.outputs[0], setpos.inputs["Geometry"])
-    links.new(_vector_output(attr), setpos.inputs["Position"])
+    links.new(vector_output(attr), setpos.inputs["Position"])
     if "Exists" in attr.outputs:  # 3.5+: points without the attribute keep their position
         links.new(attr.outputs["Exists"], setpos.inputs["Selection"])
     links.new(setpos.outputs["Geometry"], gout.inputs[0])
@@ -113,54 +116,6 @@ def add_modifier(obj, arm_mod):
             target -= 1
         move_modifier(obj, mod, target)
     return mod
-
-
-def modifiers_before(obj, mod=None, arm_mod=None):
-    """The enabled modifiers before Skinlab (or before the place after arm_mod, where add() puts it) that change
-    what Skinlab sees: all but the Armature modifier it stands in for and those that touch no position or weight."""
-    stood = arm_mod if arm_mod is not None else stood_in_modifier(obj)
-    out = []
-    for m in obj.modifiers:
-        if m == mod:
-            break
-        if m != stood and m.type not in HARMLESS and (m.show_viewport or m.show_render):
-            out.append(m)
-        if mod is None and arm_mod is not None and m == arm_mod:
-            break
-    return out
-
-
-def geometry_changers_before(obj, mod=None, arm_mod=None):
-    """"NAME (TYPE)" of each of modifiers_before(): Skinlab's result would be wrong with any of them there."""
-    return ["%s (%s)" % (m.name, m.type) for m in modifiers_before(obj, mod, arm_mod)]
-
-
-def stack_problem(obj, mod=None, arm_mod=None):
-    """Why Skinlab cannot stand in for the Armature modifier in this stack, or None."""
-    for m in modifiers_before(obj, mod, arm_mod):
-        if m.type in MOVES_VERTICES:
-            return ("modifier '%s' (%s) comes before Skinlab and moves vertices, which Skinlab would overwrite: "
-                    "move it below Skinlab or apply it" % (m.name, m.type))
-        if m.type in EDITS_WEIGHTS:
-            return ("modifier '%s' (%s) comes before Skinlab and edits weights, which Skinlab reads from the "
-                    "vertex groups: apply it or move it below" % (m.name, m.type))
-        return ("modifier '%s' (%s) comes before Skinlab and may change the vertex count: move it below the "
-                "Armature modifier" % (m.name, m.type))
-    stood = arm_mod if arm_mod is not None else stood_in_modifier(obj)
-    if stood is not None:
-        what = None
-        if stood.vertex_group:
-            what = "masks its effect by the vertex group '%s'" % stood.vertex_group
-        elif stood.use_bone_envelopes:
-            what = "deforms by bone envelopes"
-        elif not stood.use_vertex_groups:
-            what = "does not use the vertex groups"
-        elif stood.use_multi_modifier:
-            what = "is a Multi Modifier"
-        if what:
-            return ("Armature modifier '%s' %s, which Skinlab does not do: change that, or keep Blender's "
-                    "Armature modifier" % (stood.name, what))
-    return None
 
 
 def stood_in_modifier(obj):

@@ -29,7 +29,7 @@ from array import array
 
 from mathutils import Matrix
 
-from . import bbone, groups, inputs, methods, output
+from . import bbone, groups, inputs, methods, output, stack
 from ..core import mathutil, native
 from ..core.native import SkinlabError
 
@@ -54,14 +54,15 @@ class Inputs:
         return isinstance(other, Inputs) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
 
     @staticmethod
-    def read(obj, arm, bulk_ok=True):
-        """Read from Blender; bulk_ok: take the influences groups.prefetch() read for this object, if any."""
+    def read(obj, arm, bulk_ok=True, envelopes=False):
+        """Read from Blender; bulk_ok: take the influences groups.prefetch() read for this object, if any.
+        envelopes: the Armature modifier also weighs by bone envelopes, so a mesh needs no group of a bone."""
         mesh = obj.data
         bone_names = inputs.deform_bone_names(arm)
         if not bone_names:
             raise SkinlabError("armature '%s' has no deform bones" % arm.name)
         gmap = inputs.group_bone_map(obj, bone_names)
-        if all(b < 0 for b in gmap):
+        if all(b < 0 for b in gmap) and not envelopes:
             raise SkinlabError("no vertex group of '%s' names a deform bone of '%s'" % (obj.name, arm.name))
         rest = inputs.rest_positions(mesh)
         bulk = groups.take(obj, gmap) if bulk_ok else None
@@ -112,9 +113,25 @@ class Skin:
         self.bind = None        # native.Bind
         self.bind_rest = None   # the rest positions the bind was made with (mesh or armature space)
         self.bind_bone_rest = None  # the bone rest frames the bind was made with
-        self.out = self.tmp = None  # output buffers, reused frame to frame
+        # The stack around the skinning (stack.py): the plan for this evaluation, the armature's bone facts it was
+        # read with (kept until the armature changes), the mask weights (array('f') or None) and the plan they were
+        # read for, the influences the bind is made of (envelopes applied) and the envelope table they were made
+        # with, the (output mode, node group) Skinlab's modifier was last seen with.
+        self.plan = stack.Plan()
+        self.facts = None
+        self.mask = None
+        self.mask_for = None
+        self.bind_weights = None
+        self.envelope_key = None
+        self.group = None
+        # Where the weights depend on the positions that come in (a Plan with readback): those positions, read back
+        # from the evaluated mesh, and the ones the bind was made at (None: the rest).
+        self.input_x = None
+        self.bind_x = None
+        self.depsgraph = None   # the depsgraph of the update running now (AFFINE deforms read their input there)
+        self.out = self.tmp = self.maps = None  # output buffers, reused frame to frame
         self.last_mode = None
-        self.last = None        # (matrices, method) of the last write: the same pose is not written twice
+        self.last = None        # (matrices, method, plan) of the last write: the same pose is not written twice
         self.status = Status()
 
     # -- the steps --------------------------------------------------------------------------------------------
@@ -127,7 +144,7 @@ class Skin:
         """Make the bind valid for obj (original object) skinned by arm (original armature); returns self.
 
         mesh_eval / arm_eval: the evaluated objects whose transforms place the bones (defaults: the originals)."""
-        check_mesh(obj)
+        check_mesh(obj, self.plan.use_envelopes)
         token = identity(obj)
         if token != self.token:
             # Another object under the same name (deleted and made again), or the same one after undo: re-read once.
@@ -135,6 +152,12 @@ class Skin:
             self.token = token
         rebind = self._read_inputs(obj, arm)
         rebind = self.blend.refresh(obj, WEIGHTS in self.stale or rebind) or rebind
+        x = self.input_x if self.plan.readback else None
+        if (x is None) != (self.bind_x is None) or (x is not None and x != self.bind_x):
+            rebind = True  # the bind is made at the positions that came in
+        mask_for = (self.plan.mask_group, self.plan.invert)
+        if WEIGHTS in self.stale or mask_for != self.mask_for or self.bind is None:
+            self.mask, self.mask_for = stack.mask_weights(obj, self.plan), mask_for
         self.stale.discard(WEIGHTS)
         src_mesh, src_arm = mesh_eval or obj, arm_eval or arm
         rebind = self._place(src_mesh, src_arm, arm, rebind) or rebind
@@ -161,12 +184,57 @@ class Skin:
             return bbone.pose_matrices(mesh_eval, arm_eval, names, self.bbone, rest_inv, armature_space)
         return inputs.pose_matrices(mesh_eval, arm_eval, names, rest_inv, armature_space)
 
-    def deform(self, obj, method, matrices, out=None):
+    def deform(self, obj, method, matrices, out=None, depsgraph=None):
         """Skin with the bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is
-        in. obj: the original object (BLEND's factors and COR's triangles are read from it when needed)."""
+        in. obj: the original object (BLEND's factors and COR's triangles are read from it when needed).
+        depsgraph: where an AFFINE plan's deform finds what came into Skinlab's modifier (default: the one of the
+        update running now)."""
+        self._ready(obj, method, matrices)
+        p = self.plan
+        if p.output == stack.AFFINE or self.mask is not None:
+            # What comes into the modifier is only in Blender's evaluation (where the AFFINE node group keeps it);
+            # the mask and the Multi Modifier's mix: the library mixes, in mesh space.
+            prev = None
+            if p.output == stack.AFFINE:
+                depsgraph = depsgraph or self.depsgraph
+                prev = stack.captured_input(obj, depsgraph) if depsgraph is not None else None
+                if prev is None:
+                    raise SkinlabError(p.why_affine())
+            to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
+            return self.bind.deform_stack(native.context(), method, matrices, input=prev, mask=self.mask,
+                                          to_mesh=to_mesh, out=out, mix=p.mix)
+        if self.space.to_mesh is None:
+            return self.bind.deform(native.context(), method, matrices, out)
+        n = 3 * self.bind.vertex_count
+        self.tmp = self.bind.deform(native.context(), method, matrices,
+                                    self.tmp if self.tmp is not None and len(self.tmp) == n else None)
+        return native.transform_points(self.tmp, mathutil.matrix34(self.space.to_mesh), out)
+
+    def deform_maps(self, obj, method, matrices):
+        """Each vertex's affine map from the positions that come into Skinlab's modifier to its result (the
+        AFFINE output, stack.py): four array('f') of 3N, mesh space, reused from frame to frame."""
+        self._ready(obj, method, matrices)
+        p = self.plan
+        to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
+        self.maps = self.bind.deform_affine(native.context(), method, matrices, mask=self.mask, mix=p.mix,
+                                            to_mesh=to_mesh, outs=self.maps)
+        return self.maps
+
+    def result(self, obj, method, matrices):
+        """What write() takes for this frame: positions (ABSOLUTE) or the maps (AFFINE)."""
+        if self.plan.output == stack.AFFINE:
+            return self.deform_maps(obj, method, matrices)
+        n = 3 * self.bind.vertex_count
+        if self.out is None or len(self.out) != n:
+            self.out = array('f', bytes(4 * n))
+        return self.deform(obj, method, matrices, self.out)
+
+    def _ready(self, obj, method, matrices):
+        """What a deform with this method and pose needs of the bind beyond prepare()."""
         if method != 'LBS' and not self.inputs.ordered:
             # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py).
-            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False)
+            # (Envelope weights come from inputs read in vertex order already: see _read_inputs.)
+            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.use_envelopes)
             self._make_bind(keep_rest=True)
         if method == 'BLEND' and not self.blend.in_bind:
             # First BLEND on a bind made without the blend options (deform(method='BLEND') on another method's
@@ -178,16 +246,13 @@ class Skin:
             self._make_bind(keep_rest=True)  # DQS, BLEND and COR split a scaled bone in its rest frame
         if method == 'COR':
             self.cor.ensure(self.bind, obj.data, native.context())
-        if self.space.to_mesh is None:
-            return self.bind.deform(native.context(), method, matrices, out)
-        n = 3 * self.bind.vertex_count
-        self.tmp = self.bind.deform(native.context(), method, matrices,
-                                    self.tmp if self.tmp is not None and len(self.tmp) == n else None)
-        return native.transform_points(self.tmp, mathutil.matrix34(self.space.to_mesh), out)
 
-    def write(self, obj, positions):
-        """Put the positions where Skinlab's modifier reads them."""
-        output.write_positions(obj.data, positions)
+    def write(self, obj, result):
+        """Put result() where Skinlab's modifier reads it: positions, or an AFFINE plan's maps."""
+        if self.plan.output == stack.AFFINE:
+            stack.write_maps(obj.data, result)
+        else:
+            output.write_positions(obj.data, result)
 
     def update(self, obj, depsgraph, force=False, written=None):
         """The frame step for obj (an original mesh object with a Skinlab modifier): prepare, pose, deform and
@@ -212,21 +277,29 @@ class Skin:
         if written is not None and mesh.as_pointer() in written:
             return False  # a linked duplicate that agrees was just written
         t0 = time.perf_counter()
+        self.depsgraph = depsgraph
         try:
-            problem = output.stack_problem(obj, mod)
-            if problem:
-                raise SkinlabError(problem)
             method = obj.skinlab.method
             arm = armature_of(obj)
+            if self.facts is None or ARMATURE in self.stale or arm.data.animation_data is not None:
+                self.facts = stack.BoneFacts(arm)
+            self.plan = stack.plan(obj, arm, mod, render=is_render(depsgraph), facts=self.facts)
+            if self.plan.readback:
+                # The weights depend on where the modifiers before leave the vertices: read that back from this
+                # evaluation (the AFFINE node group keeps it). Before the group has run once there is nothing to
+                # read: the rest stands in for one update, and the write below makes the next one exact.
+                self.input_x = stack.captured_input(obj, depsgraph) if stack.valid_group(mod.node_group) else None
+                if self.input_x is None:
+                    force = True
             check_shared_mesh(obj, arm, method)
             matrices = self.pose(obj, arm, depsgraph)
-            if not force and self.last == (matrices, method):
+            if not force and self.last == (matrices, method, self.plan.key):
                 return False
-            n = 3 * self.bind.vertex_count
-            if self.out is None or len(self.out) != n:
-                self.out = array('f', bytes(4 * n))
-            self.deform(obj, method, matrices, self.out)
-            self.write(obj, self.out)
+            self.write(obj, self.result(obj, method, matrices))
+            group = (self.plan.output, mod.node_group)
+            if group != self.group:  # the node group of the output mode, checked only when either changes
+                stack.use_output(obj, mod, self.plan.output)
+                self.group = (self.plan.output, mod.node_group)
             for hook in AFTER_WRITE:  # e.g. the live difference view (compare/live.py)
                 hook(self, obj, matrices, method, depsgraph)
         except SkinlabError as ex:
@@ -237,7 +310,7 @@ class Skin:
             self.status.set("Blender refused: %s" % ex, error=True)
             self.last = None
             return False
-        self.last = (matrices, method)
+        self.last = (matrices, method, self.plan.key)
         st = self.status
         st.last_ms = (time.perf_counter() - t0) * 1000.0
         st.deform_count += 1
@@ -257,8 +330,9 @@ class Skin:
         that would need the bind made again with new rest frames, BLEND or COR binds not ready."""
         if self.bind is None or self.inputs is None or self.space.rest_inv is None or self.bbone is not None:
             return False
-        # Only the rest as input and positions as output (other inputs or output modes write their own way).
-        if getattr(self, "input", 'REST') != 'REST' or getattr(self, "output_mode", 'ABSOLUTE') != 'ABSOLUTE':
+        # Only the rest as input and positions as output (other inputs or output modes write their own way), and
+        # no mask (the batch deforms plainly; envelope weights are in the bind already).
+        if getattr(self, "input", 'REST') != 'REST' or self.plan.output != stack.ABSOLUTE or self.mask is not None:
             return False
         if self.space.to_mesh is not None or obj.data.users > 1 or self.status.error:
             return False
@@ -283,11 +357,11 @@ class Skin:
         """Read the inputs if the signature changed or WEIGHTS is stale; True if the bind must be made again."""
         sig = signature(obj, arm)
         if sig != self.signature or self.inputs is None:
-            self.inputs = Inputs.read(obj, arm)
+            self.inputs = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
             self.signature = sig
             return True
         if WEIGHTS in self.stale:
-            new = Inputs.read(obj, arm)
+            new = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
             self.cor.check = True
             if new != self.inputs:
                 self.inputs = new
@@ -303,7 +377,13 @@ class Skin:
             self.stale.discard(ARMATURE)
         a, _ = inputs.to_mesh_space(src_mesh, src_arm)
         placement = tuple(a[0]) + tuple(a[1]) + tuple(a[2])
-        if placement == sp.placement and not rebind and self.bind is not None:
+        # Envelopes (and bones that multiply their groups by them): a change of a radius, a distance, a weight or
+        # an option weighs the vertices again.
+        p = self.plan
+        table, envelope_key = stack.envelope_table(src_arm, names, p) if p.envelopes else ([], None)
+        envelope_key = (p.use_groups, p.use_envelopes, envelope_key)
+        reweigh = envelope_key != self.envelope_key
+        if placement == sp.placement and not rebind and not reweigh and self.bind is not None:
             return False
         if mathutil.is_similarity(a):
             sp.bone_rest = inputs.bone_rest_matrices(a, src_arm, names)
@@ -315,24 +395,32 @@ class Skin:
         rebind = (to_mesh is None) != (sp.to_mesh is None) or to_mesh is not None
         sp.to_mesh = to_mesh
         sp.placement = placement
-        # B-Bones: which segment joints a vertex follows depends on its rest position in armature space, so the
-        # slot expansion is made again whenever the placement, the rest or the weights change.
+        # Envelope weights and the B-Bone split depend on the position in armature space (the rest, or what came
+        # in), so they are made again whenever the placement, that position or the weights change.
         x = self.inputs
-        self.bbone = bbone.expand(src_arm, names, x.rest, x.offsets, x.bones, x.weights, a.inverted_safe())
+        at = self.input_x if (p.readback and self.input_x is not None) else x.rest
+        weights = (x.offsets, x.bones, x.weights)
+        if p.envelopes:
+            weights = stack.weights_at(at, mathutil.matrix34(a.inverted_safe()), x, src_arm, p, table)
+        self.bind_weights, self.envelope_key = weights, envelope_key
+        self.bbone = bbone.expand(src_arm, names, at, *weights, a.inverted_safe())
         if self.bbone is not None:
             sp.bone_rest = bbone.bone_rest_matrices(a if to_mesh is None else Matrix.Identity(4), src_arm, names,
                                                     self.bbone)
             rebind = True
-        return rebind
+        return rebind or reweigh
 
     def _make_bind(self, keep_rest=False):
         x, sp = self.inputs, self.space
         if not keep_rest or self.bind_rest is None:
-            self.bind_rest = (x.rest if sp.to_mesh is None
-                              else native.transform_points(x.rest, mathutil.matrix34(sp.to_mesh.inverted_safe())))
+            at = self.input_x if (self.plan.readback and self.input_x is not None) else None
+            rest = x.rest if at is None else at
+            self.bind_rest = (rest if sp.to_mesh is None
+                              else native.transform_points(rest, mathutil.matrix34(sp.to_mesh.inverted_safe())))
+            self.bind_x = at
         self.free()
         self.last = None
-        offsets, bones, weights = ((x.offsets, x.bones, x.weights) if self.bbone is None else
+        offsets, bones, weights = ((self.bind_weights or (x.offsets, x.bones, x.weights)) if self.bbone is None else
                                    (self.bbone.offsets, self.bbone.bones, self.bbone.weights))
         self.bind = native.Bind(self.bind_rest, offsets, bones, weights, self.n_slots, sp.bone_rest,
                                 **self.blend.bind_options())
@@ -371,15 +459,16 @@ def signature(obj, arm):
             tuple(inputs.deform_bone_names(arm)), key_of(arm), bbone.layout_key(arm))
 
 
-def check_mesh(obj):
-    """Inputs Skinlab refuses, with the reason; raises SkinlabError."""
+def check_mesh(obj, envelopes=False):
+    """Inputs Skinlab refuses, with the reason; raises SkinlabError. envelopes: the Armature modifier weighs by
+    bone envelopes too, so the mesh needs no vertex group."""
     mesh = obj.data
     if len(mesh.vertices) == 0:
         raise SkinlabError("mesh '%s' has no vertices" % mesh.name)
     if mesh.shape_keys is not None and len(mesh.shape_keys.key_blocks) > 0:
         raise SkinlabError("mesh '%s' has shape keys: Skinlab deforms the base mesh only, so it would drop them; "
                            "apply or remove the shape keys, or use Blender's Armature modifier" % mesh.name)
-    if len(obj.vertex_groups) == 0:
+    if len(obj.vertex_groups) == 0 and not envelopes:
         raise SkinlabError("object '%s' has no vertex groups: nothing to skin it with" % obj.name)
 
 

@@ -1,5 +1,8 @@
-"""What stands before Skinlab in the modifier stack, and Armature modifier options Skinlab does not have: refused
-with a SkinlabError that names the cause (object left as it was), or reported on the next update (last pose kept)."""
+"""What stands before Skinlab in the modifier stack, and the Armature modifier's options, as a user changes them
+around a skinned object: what Blender can do Skinlab follows on the next update (test_stack_deformers.py and
+test_armature_options.py hold each set-up to Blender's result on every frame); what changes the vertex count or the
+weights before it is refused with a SkinlabError that names the cause (object left as it was), or reported on the
+next update (last pose kept)."""
 import os
 import sys
 
@@ -47,20 +50,19 @@ class StackTest(unittest.TestCase):
         cast = self.obj.modifiers.new("Cast", 'CAST')
         cast.factor = 0.8
         move_first(self.obj, cast)
-        with self.assertRaisesRegex(SkinlabError, "'Cast' .*moves vertices"):
-            skinlab.add(self.obj)
-        self.assertUntouched()
-        cast.show_viewport = cast.show_render = False  # disabled: no matter
         skinlab.add(self.obj, method='LBS')
+        self.assertMatches('LBS', "a Cast before")
+        cast.show_viewport = cast.show_render = False  # turned off after Add: the rest comes in again
+        bpy.context.view_layer.update()
         self.assertMatches('LBS', "a disabled Cast before")
-        cast.show_viewport = True  # enabled again: reported, the last pose stays
-        last = rig.evaluated(self.obj)
+        cast.show_viewport = True  # on again, and a new pose
         self.arm.pose.bones["upper"].rotation_quaternion = Quaternion((0, 1, 0), 0.5)
         bpy.context.view_layer.update()
-        st = skinlab.status(self.obj)
-        self.assertTrue(st["error"])
-        self.assertIn("moves vertices", st["status"])
-        self.assertEqual(rig.evaluated(self.obj), last)
+        self.assertFalse(skinlab.status(self.obj)["error"], skinlab.status(self.obj)["status"])
+        self.assertMatches('LBS', "a Cast before, turned on again")
+        cast.factor = 0.3  # the deformer alone changes (no pose change): the result follows it
+        bpy.context.view_layer.update()
+        self.assertMatches('LBS', "a Cast before, its factor changed")
 
     def test_weight_editing_modifier_before(self):
         vw = self.obj.modifiers.new("Weights", 'VERTEX_WEIGHT_EDIT')
@@ -76,38 +78,56 @@ class StackTest(unittest.TestCase):
         skinlab.add(self.obj, method='DQS')
         self.assertMatches('DQS', "a UV Warp before")
 
-    def test_armature_modifier_options_skinlab_lacks(self):
+    def test_armature_modifier_options(self):
         arm_mod = self.obj.modifiers["Armature"]
-        for attr, value, words in (("vertex_group", "lower", "masks"), ("use_bone_envelopes", True, "envelopes"),
-                                   ("use_vertex_groups", False, "vertex groups"),
-                                   ("use_multi_modifier", True, "Multi Modifier")):
-            old = getattr(arm_mod, attr)
+        # Neither vertex groups nor envelopes: Blender's modifier deforms nothing; Skinlab says so.
+        arm_mod.use_vertex_groups = False
+        with self.assertRaisesRegex(SkinlabError, "neither vertex groups nor bone envelopes"):
+            skinlab.add(self.obj)
+        self.assertUntouched()
+        arm_mod.use_vertex_groups = True
+        skinlab.add(self.obj, method='DQS')
+        self.assertMatches('DQS', "plain options")
+        # Each option changed while Skinlab stands in: the next update follows it.
+        for attr, value in (("vertex_group", "lower"), ("invert_vertex_group", True), ("use_bone_envelopes", True),
+                            ("use_multi_modifier", True), ("use_vertex_groups", False)):
             setattr(arm_mod, attr, value)
-            with self.assertRaisesRegex(SkinlabError, words):
-                skinlab.add(self.obj)
-            self.assertUntouched()
-            setattr(arm_mod, attr, old)
-        skinlab.add(self.obj, method='LBS')
-        self.assertMatches('LBS', "plain options")
-        arm_mod.use_bone_envelopes = True  # changed afterwards: reported, the last pose stays
+            self.arm.pose.bones["upper"].rotation_quaternion = Quaternion((0, 1, 0), 0.2 + 0.1 * len(attr))
+            bpy.context.view_layer.update()
+            st = skinlab.status(self.obj)
+            self.assertFalse(st["error"], "%s: %s" % (attr, st["status"]))
+            self.assertMatches('DQS', "%s = %r" % (attr, value))
+        arm_mod.use_bone_envelopes = False  # neither: reported, the last pose stays
         last = rig.evaluated(self.obj)
         self.arm.pose.bones["upper"].rotation_quaternion = Quaternion((0, 1, 0), 0.5)
         bpy.context.view_layer.update()
         st = skinlab.status(self.obj)
         self.assertTrue(st["error"])
-        self.assertIn("envelopes", st["status"])
+        self.assertIn("deforms nothing", st["status"])
         self.assertEqual(rig.evaluated(self.obj), last)
 
     def test_second_armature_modifier_before(self):
         # Another armature's modifier before the one Skinlab stands in for deforms the mesh first: Blender skins
-        # that result, Skinlab would overwrite it.
+        # that result, and so does Skinlab.
         arm2 = self.arm.copy()
+        arm2.data = self.arm.data.copy()
         bpy.context.scene.collection.objects.link(arm2)
+        arm2.pose.bones["lower"].rotation_mode = 'QUATERNION'
+        arm2.pose.bones["lower"].rotation_quaternion = Quaternion((1, 0, 0), 0.4)
         other = self.obj.modifiers.new("Other", 'ARMATURE')
         other.object = arm2
         move_first(self.obj, other)
-        with self.assertRaisesRegex(SkinlabError, "'Other' .*moves vertices"):
-            skinlab.add(self.obj, armature=self.arm)
+        skinlab.add(self.obj, armature=self.arm, method='LBS')
+        self.assertMatches('LBS', "another rig's Armature modifier before")
+        arm2.pose.bones["lower"].rotation_quaternion = Quaternion((1, 0, 0), -0.3)  # only the other rig moves
+        bpy.context.view_layer.update()
+        self.assertMatches('LBS', "the other rig posed")
+
+    def test_vertex_count_changer_before(self):
+        sub = self.obj.modifiers.new("Subdivision", 'SUBSURF')
+        move_first(self.obj, sub)
+        with self.assertRaisesRegex(SkinlabError, "'Subdivision' .*may change the vertex count"):
+            skinlab.add(self.obj)
         self.assertUntouched()
 
 
