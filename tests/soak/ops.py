@@ -986,9 +986,11 @@ class Duplicate:
             before = set(bpy.data.objects)
             with world.override(o):
                 bpy.ops.object.duplicate(linked=p["linked"])
-            made = [x for x in bpy.data.objects if x not in before]
+            # The copy of o carries o's properties (Skinlab may copy helper objects of its own along with it).
+            made = [x for x in bpy.data.objects if x not in before and x.get("soak_pair") == p["pair"]
+                    and x.get("soak_side") == o.get("soak_side")]
             if len(made) != 1:
-                raise RuntimeError("duplicate made %d objects" % len(made))
+                raise RuntimeError("duplicate made %d copies of %s" % (len(made), o.name))
             made[0]["soak_pair"] = p["new"]
 
 
