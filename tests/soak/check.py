@@ -45,6 +45,8 @@ ALWAYS = {
     "no_vertices": r"no vertices|empty",
     "bad_parent": r"parent",
     "shared_mesh": r"shared|single.?user|pose it differently|linked duplicate",
+    # An Armature modifier with vertex groups and envelopes both off: Blender leaves the mesh at rest.
+    "deforms_nothing": r"neither vertex groups nor (bone )?envelopes|deforms nothing",
 }
 
 
@@ -130,6 +132,8 @@ def setup_causes(s, t):
     for m in [x for x in mods if x.type == 'ARMATURE']:
         if m.vertex_group or m.use_multi_modifier or m.use_bone_envelopes or not m.use_vertex_groups:
             out["armature_options"] = CAUSES["armature_options"]
+        if not m.use_vertex_groups and not m.use_bone_envelopes:
+            out["deforms_nothing"] = ALWAYS["deforms_nothing"]
     if len([x for x in mods if x.type == 'ARMATURE']) > 1:
         out["deformers_before"] = CAUSES["deformers_before"]
     if world.is_override(s) or me.library is not None or s.library is not None:
