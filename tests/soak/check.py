@@ -26,6 +26,8 @@ DEFORM_ONLY = frozenset((
     'ARMATURE', 'CAST', 'CURVE', 'DISPLACE', 'HOOK', 'LAPLACIANDEFORM', 'LATTICE', 'MESH_DEFORM', 'SHRINKWRAP',
     'SIMPLE_DEFORM', 'SMOOTH', 'CORRECTIVE_SMOOTH', 'LAPLACIANSMOOTH', 'SURFACE_DEFORM', 'WARP', 'WAVE', 'MESH_CACHE',
     'VERTEX_WEIGHT_EDIT', 'VERTEX_WEIGHT_MIX', 'VERTEX_WEIGHT_PROXIMITY'))
+# Of those, the ones that edit weights rather than move vertices ("deformers_before" does not claim them).
+WEIGHT_EDITORS = frozenset(('VERTEX_WEIGHT_EDIT', 'VERTEX_WEIGHT_MIX', 'VERTEX_WEIGHT_PROXIMITY'))
 HARMLESS = frozenset(('NORMAL_EDIT', 'WEIGHTED_NORMAL', 'UV_PROJECT', 'UV_WARP'))
 
 # Causes: (word, regex of a message about it). A word in claims() may not excuse a refusal; "always" causes are
@@ -37,6 +39,10 @@ CAUSES = {
     "library_override": r"link|librar|override",
     "linked_duplicates": r"shared|single.?user|pose it differently|linked duplicate",
     "dqs_blender_sign": r"$^",
+    # Words no code claims yet: a weight-editing modifier before the skinning; weights measured from the input
+    # positions (envelopes, multiply, B-Bones over shape keys or deformers) with a vertex-count changer after.
+    "weights_before": r"edits? (the )?weights",
+    "topology_after": r"changes the vertices|vertex count|below",
 }
 ALWAYS = {
     "topology_before": r"vertex count|topology|vertices? (are|were) (added|removed)|changes? the (mesh|geometry)",
@@ -119,16 +125,23 @@ def setup_causes(s, t):
     for m in mods[:first]:
         if not (m.show_viewport or m.show_render) or m.type in HARMLESS:
             continue
-        if m.type in DEFORM_ONLY:
+        if m.type in WEIGHT_EDITORS:
+            out["weights_before"] = CAUSES["weights_before"]
+        elif m.type in DEFORM_ONLY:
             out["deformers_before"] = CAUSES["deformers_before"]
         else:
             out["topology_before"] = ALWAYS["topology_before"]
     if sk is not None and arm is not None and mods.index(sk) > mods.index(arm) + 1:
         for m in mods[mods.index(arm) + 1:mods.index(sk)]:
-            if m.type in DEFORM_ONLY:
+            if m.type in WEIGHT_EDITORS:
+                out["weights_before"] = CAUSES["weights_before"]
+            elif m.type in DEFORM_ONLY:
                 out["deformers_before"] = CAUSES["deformers_before"]
             elif m.type not in HARMLESS:
                 out["topology_before"] = ALWAYS["topology_before"]
+    last = max([mods.index(m) for m in (arm, sk) if m is not None] or [len(mods)])
+    changers_after = any(m.type not in DEFORM_ONLY and m.type not in HARMLESS and (m.show_viewport or m.show_render)
+                         for m in mods[last + 1:])
     for m in [x for x in mods if x.type == 'ARMATURE']:
         if m.vertex_group or m.use_multi_modifier or m.use_bone_envelopes or not m.use_vertex_groups:
             out["armature_options"] = CAUSES["armature_options"]
@@ -143,8 +156,14 @@ def setup_causes(s, t):
         out["shared_mesh"] = ALWAYS["shared_mesh"]
     r = world.rig(world.rig_of(s))
     target = arm.object if arm is not None else None
-    if r is None or (arm is not None and target is None and not world.skinlab_active(s)):
+    parented = s.parent is not None and s.parent.type == 'ARMATURE'
+    if r is None or (arm is not None and target is None and not world.skinlab_active(s)) or (
+            arm is None and not parented and not world.skinlab_active(s)):
         out["no_armature"] = ALWAYS["no_armature"]
+    if r is not None and changers_after and (me.shape_keys is not None or "deformers_before" in out) and (
+            any(m.use_bone_envelopes for m in mods if m.type == 'ARMATURE')
+            or any(b.use_envelope_multiply or b.bbone_segments > 1 for b in r.data.bones)):
+        out["topology_after"] = CAUSES["topology_after"]
     if r is not None:
         deform = {b.name for b in r.data.bones if b.use_deform}
         if not deform or not any(vg.name in deform for vg in s.vertex_groups):
