@@ -18,8 +18,8 @@
  *   the posed mesh, both in the mesh's own space (the caller folds the object and armature transforms in).
  * - Finite values only: NaN or infinity anywhere is SKL_ERR_NOT_FINITE; a magnitude above SKL_MAX_ABS_VALUE is
  *   SKL_ERR_OUT_OF_RANGE (so that no finite input can overflow to a NaN output).
- * - Thread safety: a bind is immutable once created (skl_bind_compute_cor aside, which adds its centres) and may be
- *   used by several contexts at once. A context runs one
+ * - Thread safety: a bind is immutable once created (skl_bind_compute_cor and skl_bind_set_order aside, which add
+ *   its centres and vertices' orders) and may be used by several contexts at once. A context runs one
  *   call at a time; a second concurrent call on the same context returns SKL_ERR_BUSY instead of racing.
  * - Results are bitwise identical whatever the context's thread count. They do not depend on the order of a vertex's
  *   influences either, except through the DQS sign rule (skl_bind_options.dq_sign): Blender's rule, the default,
@@ -72,7 +72,9 @@ typedef enum skl_result {
     SKL_ERR_TRIANGLES = 15,          /* a triangle names a vertex >= n_vertices, or one vertex twice */
     SKL_ERR_ALIGNMENT = 16,          /* an array is not aligned to its element type (ABI 3) */
     SKL_ERR_BATCH = 17,              /* skl_deform_batch: some items failed; each item's result says why (ABI 3) */
-    SKL_RESULT_COUNT_ = 18
+    SKL_ERR_ORDER_NEEDED = 18,       /* a bind made with SKL_DQ_SIGN_BLENDER_LAZY needs some vertices' own order of
+                                      * influences for this pose: skl_bind_order_needed, skl_bind_set_order (ABI 3) */
+    SKL_RESULT_COUNT_ = 19
 } skl_result;
 
 typedef enum skl_method {
@@ -134,8 +136,8 @@ typedef struct skl_bind_options {
     /* SKL_METHOD_BLEND's factor for every vertex when blend_weights is NULL; finite, in [0, 1]; 0 = LBS. */
     float blend_factor;
     /* The DQS sign rule (DQS, and the dual-quaternion parts of BLEND and COR): SKL_DQ_SIGN_BLENDER (0, also the
-     * rule for NULL options and layout 0) or SKL_DQ_SIGN_STRONGEST; anything else is SKL_ERR_OPTIONS. ABI 2 named
-     * this field reserved1 and required 0. */
+     * rule for NULL options and layout 0), SKL_DQ_SIGN_STRONGEST or SKL_DQ_SIGN_BLENDER_LAZY; anything else is
+     * SKL_ERR_OPTIONS. ABI 2 named this field reserved1 and required 0. */
     uint32_t dq_sign;
 } skl_bind_options;
 
@@ -154,6 +156,14 @@ typedef struct skl_bind_options {
  * may part; only those pay for SKL_DQ_SIGN_BLENDER's sequential choices (bench/run.sh kernel measures both rules). */
 #define SKL_DQ_SIGN_BLENDER 0u
 #define SKL_DQ_SIGN_STRONGEST 1u
+/* Blender's rule for a caller that does not know each vertex's own order yet (a bulk read of vertex groups gives them
+ * in group order). The bind takes the influences in the order passed and marks every vertex's order unknown. Where a
+ * pose makes the result depend on the order (a vertex the per-call test above finds: bones about 180 degrees apart),
+ * a deform (skl_deform, a batch item) of a vertex whose order is still unknown fails with SKL_ERR_ORDER_NEEDED and
+ * writes nothing; skl_bind_order_needed lists those vertices, skl_bind_set_order gives their order, and the deform
+ * then equals, bit for bit, that of a SKL_DQ_SIGN_BLENDER bind made with every vertex's own order. Everywhere else the
+ * order changes no bit of the result. LBS never needs it. (ABI 3) */
+#define SKL_DQ_SIGN_BLENDER_LAZY 2u
 
 /* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. ABI 3 added
  * SKL_ERR_ALIGNMENT and skl_bind_options.dq_sign (Blender's sign rule by default: DQS results move where a vertex's
@@ -241,6 +251,27 @@ SKL_API uint32_t skl_bind_has_centers(const skl_bind *bind);
  * Returns SKL_ERR_NO_CENTERS if none were computed (nothing written). */
 SKL_API int32_t skl_bind_get_centers(const skl_bind *bind, float *out_centers, size_t n_vertices);
 
+/* ---- Influence order on demand (SKL_DQ_SIGN_BLENDER_LAZY, ABI 3) ---- */
+
+/* The vertices of a SKL_DQ_SIGN_BLENDER_LAZY bind whose order a deform by this pose and method would need and does
+ * not know yet (ascending; none for SKL_METHOD_LBS, for a pose that needs no order, or for another kind of bind).
+ * Validates its arguments as skl_deform does and uses ctx's scratch (one call at a time, as skl_deform).
+ * Writes: *out_count, the vertices needed; out_vertices[0 .. *out_count) when capacity >= *out_count (else
+ * SKL_ERR_INVALID_SIZE and only *out_count is written). out_vertices NULL (capacity 0): only the count. */
+SKL_API int32_t skl_bind_order_needed(skl_context *ctx, const skl_bind *bind, int32_t method,
+                                      const float *bone_matrices, size_t n_bones, uint32_t *out_vertices,
+                                      size_t capacity, size_t *out_count);
+
+/* Gives vertices' own order of influences to a bind made with Blender's rule (SKL_DQ_SIGN_BLENDER or
+ * SKL_DQ_SIGN_BLENDER_LAZY): for vertex vertices[j] (< n_vertices), bone_indices[offsets[j] .. offsets[j+1]) are its
+ * bones in the caller's order (as skl_bind_create takes them: a bone that the bind did not keep for the vertex, a
+ * zero weight dropped say, is skipped, and a repeated bone counts at its first entry). Every bone the bind kept for
+ * the vertex must be listed (SKL_ERR_INVALID_SIZE otherwise: the weights changed since the bind; bind again). Each
+ * vertex's order is then known. Everything is checked before anything changes. It changes the bind: no other call
+ * may use the bind meanwhile. SKL_ERR_OPTIONS for a bind under the strongest-influence rule. */
+SKL_API int32_t skl_bind_set_order(skl_bind *bind, size_t n, const uint32_t *vertices, const uint32_t *offsets,
+                                   const uint32_t *bone_indices);
+
 /* ---- Many binds in one call (ABI 3): a shot's meshes, one call a frame ---- */
 
 /* Where a batch item's bone matrices come from when it passes none: an armature's pose, read once a frame and
@@ -264,7 +295,8 @@ typedef struct skl_batch_item {
     const skl_bind *bind;
     const float *bone_matrices;  /* 12 x n_bones, as skl_deform takes them; or NULL: composed from pose */
     const skl_pose_source *pose; /* read only when bone_matrices is NULL */
-    float *out_matrices;         /* optional, 12 x n_bones: written with the deform matrices used */
+    float *out_matrices;         /* optional, 12 x n_bones: written with the deform matrices used (also when the
+                                  * item fails with SKL_ERR_ORDER_NEEDED: the pose to ask skl_bind_order_needed) */
     float *out_positions;        /* 3 x n_vertices */
     float *out_normals;          /* optional, 3 x n_vertices (the bind must hold rest normals) */
     size_t n_bones;              /* must equal the bind's */
@@ -294,7 +326,10 @@ SKL_API int32_t skl_deform_batch(skl_context *ctx, skl_batch_item *items, size_t
  * Writes: out_offsets[n_vertices + 1]; when out_bones and out_weights are not NULL, also the kept influences
  *        (weight > 0, groups in index order a vertex) into out_bones[capacity] / out_weights[capacity].
  *        *out_count: the influences kept (offsets[n_vertices]). Call once with NULL buffers to learn the count, then
- *        again with buffers of that capacity. SKL_ERR_INVALID_SIZE: capacity too small, n_vertices or n_groups 0 or
+ *        again with buffers of that capacity; or pass buffers of a guessed capacity: when it is too small the call
+ *        returns SKL_ERR_INVALID_SIZE with *out_count set to the count needed (and writes nothing else). Each used
+ *        group's array is read from memory twice (the check, then the scatter). SKL_ERR_INVALID_SIZE: capacity too
+ *        small, n_vertices or n_groups 0 or
  *        above 2^31-1, n_bones 0 or above SKL_MAX_BONES, or more than 2^32-1 influences; SKL_ERR_NOT_FINITE /
  *        SKL_ERR_OUT_OF_RANGE for a bad weight; SKL_ERR_BONE_INDEX for a group_bone >= n_bones (not SKL_NO_BONE);
  *        SKL_ERR_NULL_ARGUMENT for a NULL array of a used group. On error nothing is written to the outputs. */

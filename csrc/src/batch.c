@@ -244,12 +244,14 @@ static int32_t batch_locked(skl_context *ctx, skl_batch_item *items, size_t n)
         if (rc == SKL_OK)
             rc = skl_deform_prepare(&t, ctx->simd, b, it->method, m, it->n_bones, it->out_positions, it->out_normals,
                                     it->n_vertices, &r->fn, &r->args);
+        /* The matrices also for an item that needs vertices' orders: the pose skl_bind_order_needed then takes. */
+        if ((rc == SKL_OK || rc == SKL_ERR_ORDER_NEEDED) && it->out_matrices)
+            memcpy(it->out_matrices, m, 12 * it->n_bones * sizeof(float));
         if (rc != SKL_OK) {
             it->result = rc;
             failed = 1;
             continue;
         }
-        if (it->out_matrices) memcpy(it->out_matrices, m, 12 * it->n_bones * sizeof(float));
         r->first_chunk = chunks;
         r->n_chunks = b->n_chunks;
         chunks += b->n_chunks;
@@ -281,6 +283,10 @@ SKL_API int32_t skl_deform_batch(skl_context *ctx, skl_batch_item *items, size_t
     skl_mutex_unlock(&ctx->call_lock);
     return rc;
 }
+
+/* Vertices a tile of the scatter: a tile of every used group's weights stays in the cache while it is read twice
+ * (its counts, then its influences), so each group's array streams from memory once. */
+#define SPARSE_TILE 2048u
 
 SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const float *const *groups,
                                      const uint32_t *group_bone, size_t n_bones, uint32_t *out_offsets,
@@ -321,31 +327,42 @@ SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const f
         count += c;
     }
     if (count > 0xFFFFFFFFu) return SKL_ERR_INVALID_SIZE;
-    if (out_bones && capacity < count) return SKL_ERR_INVALID_SIZE;
-    /* Pass 2: influences a vertex, then offsets by a prefix sum. */
-    memset(out_offsets, 0, (n_vertices + 1) * sizeof(uint32_t));
-    for (size_t g = 0; g < n_groups; g++) {
-        if (group_bone[g] == SKL_NO_BONE) continue;
-        const float *w = groups[g];
-        for (size_t v = 0; v < n_vertices; v++) out_offsets[v + 1] += w[v] > 0.0f;
+    if (out_bones && capacity < count) {
+        *out_count = count; /* what a second call needs */
+        return SKL_ERR_INVALID_SIZE;
     }
-    for (size_t v = 0; v < n_vertices; v++) out_offsets[v + 1] += out_offsets[v];
-    if (out_bones) {
-        /* Pass 3: scatter, groups in index order, out_offsets[v] as vertex v's cursor; then shift them back. */
+    /* Pass 2, a tile of vertices at a time: each vertex's count, the offsets, then (with buffers) the influences,
+     * groups in index order a vertex. */
+    uint32_t cursor[SPARSE_TILE];
+    uint32_t at = 0;
+    out_offsets[0] = 0;
+    for (size_t v0 = 0; v0 < n_vertices; v0 += SPARSE_TILE) {
+        const size_t nt = n_vertices - v0 < SPARSE_TILE ? n_vertices - v0 : SPARSE_TILE;
+        memset(cursor, 0, nt * sizeof *cursor);
+        for (size_t g = 0; g < n_groups; g++) {
+            if (group_bone[g] == SKL_NO_BONE) continue;
+            const float *w = groups[g] + v0;
+            for (size_t i = 0; i < nt; i++) cursor[i] += w[i] > 0.0f;
+        }
+        for (size_t i = 0; i < nt; i++) {
+            const uint32_t c = cursor[i];
+            cursor[i] = at;
+            at += c;
+            out_offsets[v0 + i + 1] = at;
+        }
+        if (!out_bones) continue;
         for (size_t g = 0; g < n_groups; g++) {
             const uint32_t bone = group_bone[g];
             if (bone == SKL_NO_BONE) continue;
-            const float *w = groups[g];
-            for (size_t v = 0; v < n_vertices; v++) {
-                if (w[v] > 0.0f) {
-                    const uint32_t at = out_offsets[v]++;
-                    out_bones[at] = bone;
-                    out_weights[at] = w[v];
+            const float *w = groups[g] + v0;
+            for (size_t i = 0; i < nt; i++) {
+                if (w[i] > 0.0f) {
+                    const uint32_t k = cursor[i]++;
+                    out_bones[k] = bone;
+                    out_weights[k] = w[i];
                 }
             }
         }
-        for (size_t v = n_vertices; v > 0; v--) out_offsets[v] = out_offsets[v - 1];
-        out_offsets[0] = 0;
     }
     *out_count = count;
     return SKL_OK;

@@ -1,7 +1,7 @@
 /* bind.c - validate a skin once and lay it out for the kernels, in four stages: validate (every check, before
- * anything is allocated), normalise (per vertex: merge, drop, truncate, normalise), layout (chunks of slots and the
- * rest vectors) and extras (what the methods and the SIMD kernels add: rest matrices, sign pairs, blocks, BLEND's
- * factors). Any error after validation goes through one cleanup path. */
+ * anything is allocated), normalise (per vertex: merge, drop, truncate, normalise) and layout (chunks of slots and
+ * the rest vectors), these two a chunk at a time, and extras (what the methods and the SIMD kernels add: rest
+ * matrices, sign pairs, blocks, BLEND's factors). Any error after validation goes through one cleanup path. */
 #include "internal.h"
 
 #include <math.h>
@@ -165,6 +165,7 @@ static void bind_free(skl_bind *b)
     free(b->pairs);
     free(b->pair_bones);
     free(b->order);
+    free(b->order_known);
     free(b->chunk_k);
     free(b->chunk_base);
     free(b->rest);
@@ -189,6 +190,7 @@ typedef struct bind_input {
     uint32_t max_keep;
     int truncate;
     uint32_t dq_sign;
+    int lazy;       /* SKL_DQ_SIGN_BLENDER_LAZY (dq_sign is then SKL_DQ_SIGN_BLENDER) */
     size_t total;   /* offsets[n_vertices] */
     size_t max_raw; /* most entries a vertex */
 } bind_input;
@@ -221,8 +223,11 @@ static int32_t validate(bind_input *in)
         if (misaligned(o->bone_rest, sizeof(float))) return SKL_ERR_ALIGNMENT;
         if (o->layout == SKL_BIND_OPTIONS_LAYOUT_2) {
             if (misaligned(o->blend_weights, sizeof(float))) return SKL_ERR_ALIGNMENT;
-            if (o->dq_sign != SKL_DQ_SIGN_BLENDER && o->dq_sign != SKL_DQ_SIGN_STRONGEST) return SKL_ERR_OPTIONS;
-            in->dq_sign = o->dq_sign;
+            if (o->dq_sign != SKL_DQ_SIGN_BLENDER && o->dq_sign != SKL_DQ_SIGN_STRONGEST &&
+                o->dq_sign != SKL_DQ_SIGN_BLENDER_LAZY)
+                return SKL_ERR_OPTIONS;
+            in->lazy = o->dq_sign == SKL_DQ_SIGN_BLENDER_LAZY;
+            in->dq_sign = in->lazy ? SKL_DQ_SIGN_BLENDER : o->dq_sign;
         }
     }
 
@@ -256,37 +261,40 @@ static int32_t validate(bind_input *in)
     return rc;
 }
 
-/* Stage 2's output: each vertex's kept influences, normalised, strongest first (count[v] of them, consecutive in
- * kept; a vertex at rest has the identity bone n_bones), and the kept influences' count. */
-typedef struct normalised {
-    influence *kept;
-    uint8_t *count;
-    size_t n_influences;
-} normalised;
-
-/* Stage 2: per vertex merge duplicate bones, drop zero weights, sort strongest first, truncate, normalise. */
-static int32_t normalise(const bind_input *in, normalised *nz)
+/* Stage 2, one vertex: merge duplicate bones, drop zero weights, sort strongest first, truncate, normalise. Writes
+ * the kept influences to dst (at most in->max_keep, or one identity entry for a vertex at rest) and their count to
+ * *count; tmp holds in->max_raw entries. */
+static int32_t normalise_vertex(const bind_input *in, size_t v, influence *tmp, influence *dst, size_t *count,
+                                int *kept_any)
 {
-    const size_t n_vertices = in->n_vertices;
-    influence *tmp = malloc((in->max_raw ? in->max_raw : 1) * sizeof *tmp);
-    nz->count = malloc(n_vertices);
-    nz->kept = malloc((in->total + n_vertices) * sizeof *nz->kept);
-    if (!tmp || !nz->count || !nz->kept) {
-        free(tmp);
-        return SKL_ERR_OUT_OF_MEMORY;
-    }
-    size_t n_kept = 0;
-    nz->n_influences = 0;
-    int32_t rc = SKL_OK;
-    for (size_t v = 0; v < n_vertices && rc == SKL_OK; v++) {
-        const size_t raw = (size_t)in->offsets[v + 1] - in->offsets[v];
+    const size_t raw = (size_t)in->offsets[v + 1] - in->offsets[v];
+    const uint32_t *rb = in->bone_indices + in->offsets[v];
+    const float *rw = in->weights + in->offsets[v];
+    /* Without a duplicate bone the merge changes nothing (a float summed alone in double comes back exactly), and
+     * the strongest-first order is the same from any starting order: skip the bone sort. */
+    int dup = raw > 16;
+    for (size_t j = 1; j < raw && !dup; j++)
+        for (size_t x = 0; x < j; x++)
+            if (rb[x] == rb[j]) {
+                dup = 1;
+                break;
+            }
+    size_t m = 0;
+    if (!dup) {
         for (size_t j = 0; j < raw; j++) {
-            tmp[j].bone = in->bone_indices[in->offsets[v] + j];
-            tmp[j].weight = in->weights[in->offsets[v] + j];
+            if (!(rw[j] > 0.0f)) continue;
+            tmp[m].bone = rb[j];
+            tmp[m].weight = rw[j];
+            tmp[m].first = (uint32_t)j;
+            m++;
+        }
+    } else {
+        for (size_t j = 0; j < raw; j++) {
+            tmp[j].bone = rb[j];
+            tmp[j].weight = rw[j];
             tmp[j].first = (uint32_t)j;
         }
         sort_influences(tmp, raw, by_bone, by_bone_q);
-        size_t m = 0;
         for (size_t j = 0; j < raw;) {
             double sum = 0.0;
             uint32_t first = tmp[j].first;
@@ -303,101 +311,128 @@ static int32_t normalise(const bind_input *in, normalised *nz)
             }
             j = e;
         }
-        sort_influences(tmp, m, by_weight, by_weight_q);
-        double all = 0.0;
-        for (size_t j = 0; j < m; j++) all += tmp[j].weight;
-        if (m > in->max_keep) {
-            if (!in->truncate) {
-                rc = SKL_ERR_TOO_MANY_INFLUENCES;
-                break;
-            }
-            m = in->max_keep;
-        }
-        influence *dst = nz->kept + n_kept;
-        size_t out = 0;
-        if (all > (double)SKL_MIN_WEIGHT_SUM && m > 0) {
-            double keep_sum = 0.0;
-            for (size_t j = 0; j < m; j++) keep_sum += tmp[j].weight;
-            for (size_t j = 0; j < m; j++) {
-                float w = (float)(tmp[j].weight / keep_sum);
-                if (w > 0.0f) { /* the largest weight is >= 1/m, so at least one stays */
-                    dst[out] = tmp[j];
-                    dst[out].weight = w;
-                    out++;
-                }
-            }
-        }
-        nz->n_influences += out;
-        if (out == 0) { /* at rest: the identity bone appended after the real ones, weight 1 */
-            dst[0].bone = (uint32_t)in->n_bones;
-            dst[0].weight = 1.0f;
-            dst[0].first = 0;
-            out = 1;
-        }
-        nz->count[v] = (uint8_t)out;
-        n_kept += out;
     }
-    free(tmp);
-    return rc;
+    sort_influences(tmp, m, by_weight, by_weight_q);
+    double all = 0.0;
+    for (size_t j = 0; j < m; j++) all += tmp[j].weight;
+    if (m > in->max_keep) {
+        if (!in->truncate) return SKL_ERR_TOO_MANY_INFLUENCES;
+        m = in->max_keep;
+    }
+    size_t out = 0;
+    if (all > (double)SKL_MIN_WEIGHT_SUM && m > 0) {
+        double keep_sum = 0.0;
+        for (size_t j = 0; j < m; j++) keep_sum += tmp[j].weight;
+        for (size_t j = 0; j < m; j++) {
+            float w = (float)(tmp[j].weight / keep_sum);
+            if (w > 0.0f) { /* the largest weight is >= 1/m, so at least one stays */
+                dst[out] = tmp[j];
+                dst[out].weight = w;
+                out++;
+            }
+        }
+    }
+    *kept_any = out > 0;
+    if (out == 0) { /* at rest: the identity bone appended after the real ones, weight 1 */
+        dst[0].bone = (uint32_t)in->n_bones;
+        dst[0].weight = 1.0f;
+        dst[0].first = 0;
+        out = 1;
+    }
+    *count = out;
+    return SKL_OK;
 }
 
-/* Stage 3: chunks of SKL_CHUNK vertices, each padded to its largest count with weight 0 on bone 0; the slots, the
- * caller's order of each vertex's slots (Blender's sign rule) and the rest vectors. */
-static int32_t layout(skl_bind *b, const bind_input *in, const normalised *nz)
+/* Stages 2 and 3, a chunk at a time (so no copy of every influence is kept between them): each vertex normalised
+ * (normalise_vertex), then the chunk of SKL_CHUNK vertices padded to its largest count with weight 0 on bone 0: the
+ * slots, the caller's order of each vertex's slots (Blender's sign rule) and the rest vectors. The slot arrays are
+ * reserved for each chunk's largest raw count, an upper bound of what it keeps; the pages past the slots used are
+ * never touched. */
+static int32_t normalise_layout(skl_bind *b, const bind_input *in)
 {
-    const size_t n_vertices = in->n_vertices;
+    const size_t n_vertices = in->n_vertices, max_k = in->max_keep;
     b->chunk_k = malloc(b->n_chunks);
     b->chunk_base = malloc(b->n_chunks * sizeof(size_t));
-    if (!b->chunk_k || !b->chunk_base) return SKL_ERR_OUT_OF_MEMORY;
-    size_t slots = 0;
-    for (size_t c = 0; c < b->n_chunks; c++) {
-        size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
-        uint8_t k = 1;
-        for (size_t i = 0; i < nv; i++)
-            if (nz->count[v0 + i] > k) k = nz->count[v0 + i];
-        b->chunk_k[c] = k;
-        b->chunk_base[c] = slots;
-        slots += skl_round8(nv) * k;
+    influence *tmp = malloc((in->max_raw ? in->max_raw : 1) * sizeof *tmp);
+    influence *kv = malloc(SKL_CHUNK * max_k * sizeof *kv); /* the chunk's kept influences, max_k a vertex */
+    if (!b->chunk_k || !b->chunk_base || !tmp || !kv) {
+        free(tmp);
+        free(kv);
+        return SKL_ERR_OUT_OF_MEMORY;
     }
-    b->n_slots = slots;
-    b->n_influences = nz->n_influences;
-    b->weights = alloc_aligned(slots * sizeof(float));
-    b->bones = alloc_aligned(slots * sizeof(uint16_t));
-    if (in->dq_sign == SKL_DQ_SIGN_BLENDER) b->order = malloc(slots ? slots : 1);
+    size_t bound = 0;
+    for (size_t c = 0; c < b->n_chunks; c++) {
+        const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        size_t k = 1;
+        for (size_t i = 0; i < nv; i++) {
+            const size_t raw = (size_t)in->offsets[v0 + i + 1] - in->offsets[v0 + i];
+            if (raw > k) k = raw;
+        }
+        bound += skl_round8(nv) * (k < max_k ? k : max_k);
+    }
+    b->weights = alloc_aligned(bound * sizeof(float));
+    b->bones = alloc_aligned(bound * sizeof(uint16_t));
+    if (in->dq_sign == SKL_DQ_SIGN_BLENDER) b->order = malloc(bound ? bound : 1);
     const size_t n_vec = 3 * skl_round8(n_vertices) + 4; /* whole groups of 8, plus a 16-byte load's overhang */
     b->rest_pos = alloc_aligned(n_vec * sizeof(float));
     if (in->rest_normals) b->rest_nrm = alloc_aligned(n_vec * sizeof(float));
     if (!b->weights || !b->bones || !b->rest_pos || (in->rest_normals && !b->rest_nrm) ||
-        (in->dq_sign == SKL_DQ_SIGN_BLENDER && !b->order))
+        (in->dq_sign == SKL_DQ_SIGN_BLENDER && !b->order)) {
+        free(tmp);
+        free(kv);
         return SKL_ERR_OUT_OF_MEMORY;
-    size_t src = 0;
-    for (size_t c = 0; c < b->n_chunks; c++) {
-        size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c), k = b->chunk_k[c];
-        float *w = b->weights + b->chunk_base[c];
-        uint16_t *bo = b->bones + b->chunk_base[c];
-        uint8_t *ord = b->order ? b->order + b->chunk_base[c] : NULL;
+    }
+    skl_hint_huge_pages(b->weights, bound * sizeof(float));
+    skl_hint_huge_pages(b->bones, bound * sizeof(uint16_t));
+    skl_hint_huge_pages(b->rest_pos, n_vec * sizeof(float));
+    uint8_t cnt[SKL_CHUNK];
+    size_t slots = 0, n_influences = 0;
+    int32_t rc = SKL_OK;
+    for (size_t c = 0; c < b->n_chunks && rc == SKL_OK; c++) {
+        const size_t v0 = c * SKL_CHUNK, nv = skl_chunk_vertices(b, c);
+        uint8_t k = 1;
+        for (size_t i = 0; i < nv; i++) {
+            size_t n = 0;
+            int real = 0;
+            rc = normalise_vertex(in, v0 + i, tmp, kv + i * max_k, &n, &real);
+            if (rc != SKL_OK) break;
+            cnt[i] = (uint8_t)n;
+            if (real) n_influences += n;
+            if (cnt[i] > k) k = cnt[i];
+        }
+        if (rc != SKL_OK) break;
+        b->chunk_k[c] = k;
+        b->chunk_base[c] = slots;
+        float *w = b->weights + slots;
+        uint16_t *bo = b->bones + slots;
+        uint8_t *ord = b->order ? b->order + slots : NULL;
         for (size_t i = 0; i < skl_round8(nv); i++) {
             /* lanes past the mesh's end (last group only) get the identity bone, so the 8-wide kernels see a
              * valid vertex there; their results are never stored */
-            const size_t n = i < nv ? nz->count[v0 + i] : 0;
-            const influence *kv = nz->kept + src;
+            const size_t n = i < nv ? cnt[i] : 0;
+            const influence *x = kv + i * max_k;
             for (size_t j = 0; j < k; j++) {
                 size_t s_ = skl_slot(i, j, k);
-                w[s_] = j < n ? kv[j].weight : (i >= nv && j == 0) ? 1.0f : 0.0f;
-                bo[s_] = j < n ? (uint16_t)kv[j].bone : (i >= nv && j == 0) ? (uint16_t)in->n_bones : 0;
+                w[s_] = j < n ? x[j].weight : (i >= nv && j == 0) ? 1.0f : 0.0f;
+                bo[s_] = j < n ? (uint16_t)x[j].bone : (i >= nv && j == 0) ? (uint16_t)in->n_bones : 0;
             }
             if (ord) {
                 /* rank r -> canonical slot: the n kept influences by first entry (distinct), then the padding */
                 for (size_t r = 0; r < k; r++) ord[skl_slot(i, r, k)] = (uint8_t)r;
                 for (size_t j = 0; j < n; j++) {
                     size_t r = 0;
-                    for (size_t x = 0; x < n; x++) r += kv[x].first < kv[j].first;
+                    for (size_t y = 0; y < n; y++) r += x[y].first < x[j].first;
                     ord[skl_slot(i, r, k)] = (uint8_t)j;
                 }
             }
-            src += n;
         }
+        slots += skl_round8(nv) * k;
     }
+    free(tmp);
+    free(kv);
+    if (rc != SKL_OK) return rc;
+    b->n_slots = slots;
+    b->n_influences = n_influences;
     memcpy(b->rest_pos, in->rest_positions, 3 * n_vertices * sizeof(float));
     memset(b->rest_pos + 3 * n_vertices, 0, (n_vec - 3 * n_vertices) * sizeof(float));
     if (in->rest_normals) {
@@ -452,7 +487,7 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     if (misaligned(out_bind, _Alignof(skl_bind *))) return SKL_ERR_ALIGNMENT;
     *out_bind = NULL;
     bind_input in = {n_vertices, n_bones, rest_positions, rest_normals, weights, NULL, offsets, bone_indices,
-                     options, 0, 0, 0, 0, 0};
+                     options, 0, 0, 0, 0, 0, 0};
     int32_t rc = validate(&in);
     if (rc != SKL_OK) return rc;
 
@@ -462,12 +497,13 @@ SKL_API int32_t skl_bind_create(size_t n_vertices, const float *rest_positions, 
     b->n_bones = n_bones;
     b->n_chunks = (n_vertices + SKL_CHUNK - 1) / SKL_CHUNK;
     b->dq_sign = in.dq_sign;
-    normalised nz = {NULL, NULL, 0};
-    rc = normalise(&in, &nz);
-    if (rc == SKL_OK) rc = layout(b, &in, &nz);
-    free(nz.kept);
-    free(nz.count);
+    rc = normalise_layout(b, &in);
     if (rc == SKL_OK) rc = extras(b, &in);
+    if (rc == SKL_OK && in.lazy) { /* every vertex's order unknown until skl_bind_set_order */
+        b->order_known = calloc(n_vertices, 1);
+        b->n_unknown = n_vertices;
+        if (!b->order_known) rc = SKL_ERR_OUT_OF_MEMORY;
+    }
     if (rc != SKL_OK) {
         bind_free(b);
         return rc;
@@ -481,3 +517,80 @@ SKL_API size_t skl_bind_bone_count(const skl_bind *bind) { return bind ? bind->n
 SKL_API size_t skl_bind_influence_count(const skl_bind *bind) { return bind ? bind->n_influences : 0; }
 SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind) { return bind && bind->rest_nrm ? 1u : 0u; }
 SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind) { return bind ? bind->memory_bytes : 0; }
+
+/* The canonical slots vertex i of chunk c keeps: the leading slots with a weight (strongest first; padding has
+ * weight 0, a vertex at rest keeps its identity slot). */
+static size_t kept_slots(const skl_bind *b, size_t c, size_t i)
+{
+    const size_t k = b->chunk_k[c];
+    const float *w = b->weights + b->chunk_base[c];
+    size_t n = 0;
+    while (n < k && w[skl_slot(i, n, k)] > 0.0f) n++;
+    return n;
+}
+
+/* Vertex v's canonical slots ranked by first appearance in list[0 .. m): rank[j] for kept slot j. 0 if a kept bone
+ * is missing from the list (the identity bone of a vertex at rest needs no entry). */
+static int rank_slots(const skl_bind *b, size_t v, const uint32_t *list, size_t m, uint8_t *rank, size_t *n_kept)
+{
+    const size_t c = v / SKL_CHUNK, i = v % SKL_CHUNK, k = b->chunk_k[c];
+    const uint16_t *bo = b->bones + b->chunk_base[c];
+    const size_t n = kept_slots(b, c, i);
+    size_t pos[SKL_MAX_INFLUENCES];
+    for (size_t j = 0; j < n; j++) {
+        const uint16_t bone = bo[skl_slot(i, j, k)];
+        if (bone >= b->n_bones) { /* at rest */
+            pos[j] = j;
+            continue;
+        }
+        size_t x = 0;
+        while (x < m && list[x] != bone) x++;
+        if (x == m) return 0;
+        pos[j] = x;
+    }
+    for (size_t j = 0; j < n; j++) {
+        size_t r = 0;
+        for (size_t y = 0; y < n; y++) r += pos[y] < pos[j] || (pos[y] == pos[j] && y < j);
+        rank[j] = (uint8_t)r;
+    }
+    *n_kept = n;
+    return 1;
+}
+
+SKL_API int32_t skl_bind_set_order(skl_bind *bind, size_t n, const uint32_t *vertices, const uint32_t *offsets,
+                                   const uint32_t *bone_indices)
+{
+    if (!bind) return SKL_ERR_NULL_ARGUMENT;
+    if (n == 0) return SKL_OK;
+    if (!vertices || !offsets) return SKL_ERR_NULL_ARGUMENT;
+    if (misaligned(vertices, 4) || misaligned(offsets, 4) || misaligned(bone_indices, 4)) return SKL_ERR_ALIGNMENT;
+    if (!bind->order) return SKL_ERR_OPTIONS;
+    if (n > bind->n_vertices) return SKL_ERR_INVALID_SIZE;
+    if (offsets[0] != 0) return SKL_ERR_OFFSETS;
+    for (size_t j = 0; j < n; j++)
+        if (offsets[j + 1] < offsets[j]) return SKL_ERR_OFFSETS;
+    if (offsets[n] > 0 && !bone_indices) return SKL_ERR_NULL_ARGUMENT;
+    for (size_t e = 0; e < offsets[n]; e++)
+        if (bone_indices[e] >= bind->n_bones) return SKL_ERR_BONE_INDEX;
+    uint8_t rank[SKL_MAX_INFLUENCES];
+    size_t kept;
+    /* every check first ... */
+    for (size_t j = 0; j < n; j++) {
+        if (vertices[j] >= bind->n_vertices) return SKL_ERR_INVALID_SIZE;
+        if (!rank_slots(bind, vertices[j], bone_indices + offsets[j], offsets[j + 1] - offsets[j], rank, &kept))
+            return SKL_ERR_INVALID_SIZE;
+    }
+    /* ... then the orders: rank r -> canonical slot, as the bind lays them out */
+    for (size_t j = 0; j < n; j++) {
+        const size_t v = vertices[j], c = v / SKL_CHUNK, i = v % SKL_CHUNK, k = bind->chunk_k[c];
+        rank_slots(bind, v, bone_indices + offsets[j], offsets[j + 1] - offsets[j], rank, &kept);
+        uint8_t *ord = bind->order + bind->chunk_base[c];
+        for (size_t r = 0; r < k; r++) ord[skl_slot(i, r, k)] = (uint8_t)r;
+        for (size_t s = 0; s < kept; s++) ord[skl_slot(i, rank[s], k)] = (uint8_t)s;
+        if (bind->order_known && !bind->order_known[v]) {
+            bind->order_known[v] = 1;
+            bind->n_unknown--;
+        }
+    }
+    return SKL_OK;
+}

@@ -238,6 +238,12 @@ int32_t skl_deform_prepare(const skl_tables *t, uint32_t simd, const skl_bind *b
         rc = skl_pose_dqs(t->dqs, t->scales, &scaled, m, bind);
         if (rc != SKL_OK) return rc;
     }
+    if (method != SKL_METHOD_LBS && bind->n_unknown) {
+        /* A lazy bind: refuse, writing nothing, where this pose needs an order it was not given (dq_sign.c). */
+        const int st = skl_sign_test(t->suspect, t->sigma, t->dqs, bind);
+        if (st && skl_sign_order_needed(bind, t->dqs, t->suspect, st == 2, method == SKL_METHOD_BLEND, NULL, 0))
+            return SKL_ERR_ORDER_NEEDED;
+    }
     if (method != SKL_METHOD_DQS) skl_pose_lbs(t->mats, m, n_bones);
     skl_sign_args s = {{{bind, t->mats, t->dqs, t->scales, t->pair_dqs, t->bone_scaled, out_pos, out_nrm, 0,
                          NULL, 0},
@@ -299,5 +305,37 @@ SKL_API int32_t skl_deform(skl_context *ctx, const skl_bind *bind, int32_t metho
     if (!skl_mutex_trylock(&ctx->call_lock)) return SKL_ERR_BUSY;
     int32_t rc = skl_deform_locked(ctx, bind, method, bone_matrices, n_bones, out_positions, out_normals, n_vertices);
     skl_mutex_unlock(&ctx->call_lock);
+    return rc;
+}
+
+SKL_API int32_t skl_bind_order_needed(skl_context *ctx, const skl_bind *bind, int32_t method,
+                                      const float *bone_matrices, size_t n_bones, uint32_t *out_vertices,
+                                      size_t capacity, size_t *out_count)
+{
+    if (!ctx || !bind || !bone_matrices || !out_count || (!out_vertices && capacity > 0)) return SKL_ERR_NULL_ARGUMENT;
+    if (misaligned(bone_matrices) || misaligned(out_vertices) || ((uintptr_t)out_count & (_Alignof(size_t) - 1)))
+        return SKL_ERR_ALIGNMENT;
+    if (method < SKL_METHOD_LBS || method > SKL_METHOD_COR) return SKL_ERR_METHOD;
+    if (n_bones != bind->n_bones) return SKL_ERR_INVALID_SIZE;
+    int32_t rc = skl_validate_matrices(bone_matrices, n_bones);
+    if (rc != SKL_OK) return rc;
+    if (method == SKL_METHOD_LBS || !bind->n_unknown) {
+        *out_count = 0;
+        return SKL_OK;
+    }
+    if (!skl_mutex_trylock(&ctx->call_lock)) return SKL_ERR_BUSY;
+    int scaled = 0;
+    rc = skl_pose_dqs(ctx->dqs, ctx->scales, &scaled, bone_matrices, bind);
+    size_t n = 0;
+    if (rc == SKL_OK) {
+        const int st = skl_sign_test(ctx->suspect, ctx->sigma, ctx->dqs, bind);
+        const int blend = method == SKL_METHOD_BLEND;
+        n = st ? skl_sign_order_needed(bind, ctx->dqs, ctx->suspect, st == 2, blend, NULL, 0) : 0;
+        if (n > capacity && out_vertices) rc = SKL_ERR_INVALID_SIZE;
+        else if (n && out_vertices)
+            skl_sign_order_needed(bind, ctx->dqs, ctx->suspect, st == 2, blend, out_vertices, capacity);
+    }
+    skl_mutex_unlock(&ctx->call_lock);
+    if (rc == SKL_OK || rc == SKL_ERR_INVALID_SIZE) *out_count = n;
     return rc;
 }

@@ -107,6 +107,37 @@ int skl_sign_chunk_differs(const skl_bind *b, const float *dqs, const uint8_t *s
     return 0;
 }
 
+size_t skl_sign_order_needed(const skl_bind *b, const float *dqs, const uint8_t *suspect, int all, int blend,
+                             uint32_t *out, size_t cap)
+{
+    size_t n = 0;
+    if (!b->order_known || b->n_unknown == 0) return 0;
+    for (size_t c = 0; c < b->n_chunks; c++) {
+        if (blend && b->blend_chunk && b->blend_chunk[c] == 0) continue; /* pure LBS: no sign */
+        const size_t k = b->chunk_k[c], nv = skl_chunk_vertices(b, c);
+        if (k < 2) continue;
+        if (!all) { /* as skl_sign_chunk_differs: two marked bones in the chunk, else no vertex can part */
+            unsigned marked = 0;
+            for (uint32_t e = b->chunk_union_at[c]; e < b->chunk_union_at[c + 1] && marked < 2; e++)
+                marked += suspect[b->chunk_union[e]];
+            if (marked < 2) continue;
+        }
+        const float *w = b->weights + b->chunk_base[c];
+        const uint16_t *bo = b->bones + b->chunk_base[c];
+        const uint8_t *known = b->order_known + c * SKL_CHUNK;
+        for (size_t i = 0; i < nv; i++) {
+            if (known[i]) continue;
+            const size_t s0 = skl_slot(i, 0, k);
+            unsigned marked = 0;
+            for (size_t j = 0; j < k; j++) marked += w[s0 + 8 * j] > 0.0f && (all || suspect[bo[s0 + 8 * j]]);
+            if (marked < 2 || vertex_agrees(dqs, w + s0, bo + s0, k)) continue;
+            if (n < cap) out[n] = (uint32_t)(c * SKL_CHUNK + i);
+            n++;
+        }
+    }
+    return n;
+}
+
 void skl_sign_dispatch(const skl_kernel_args *a, size_t c0, size_t c1)
 {
     const skl_sign_args *s = (const skl_sign_args *)(const void *)a;

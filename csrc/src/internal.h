@@ -52,8 +52,12 @@ struct skl_bind {
      * k)] is the canonical slot (0..k-1) of vertex i's r-th influence in that order (padding slots: r itself). The
      * distinct pairs of bones that share a vertex (lo << 16 | hi, ascending) and each bone's lowest such partner let a
      * call find, per bone, whether the two rules can differ at all; cooc_all: too many pairs kept, assume they can. */
-    uint32_t dq_sign;    /* SKL_DQ_SIGN_BLENDER or SKL_DQ_SIGN_STRONGEST */
+    uint32_t dq_sign;    /* SKL_DQ_SIGN_BLENDER or SKL_DQ_SIGN_STRONGEST (a lazy bind is SKL_DQ_SIGN_BLENDER) */
     uint8_t *order;      /* n_slots with SKL_DQ_SIGN_BLENDER, else NULL */
+    /* SKL_DQ_SIGN_BLENDER_LAZY: n_vertices flags, 1 where the vertex's order is the caller's own (skl_bind_set_order),
+     * and how many are still 0; NULL for other binds (every order known). */
+    uint8_t *order_known;
+    size_t n_unknown;
     uint32_t *cooc;
     size_t n_cooc;
     int cooc_all;
@@ -278,6 +282,11 @@ int skl_sign_chunk_differs(const struct skl_bind *b, const float *dqs, const uin
  * where entry u's dual quaternion is negated for lane l (each lane signed against its own first influence). */
 void skl_sign_block_masks(const struct skl_bind *b, const float *dqs, size_t c, size_t g, size_t n,
                           const struct skl_block_entry *E, size_t m, uint16_t *neg);
+/* After skl_sign_test returned t != 0: the vertices of a lazy bind whose order the rule needs and does not know
+ * (blend: skip BLEND's pure-LBS chunks). Writes the first cap of them, ascending, to out (may be NULL); returns how
+ * many there are. */
+size_t skl_sign_order_needed(const struct skl_bind *b, const float *dqs, const uint8_t *suspect, int all, int blend,
+                             uint32_t *out, size_t cap);
 /* Chunk by chunk: fast_fn where the rules agree, slow_fn (a scalar kernel with ordered = 1) elsewhere. */
 typedef struct skl_sign_args {
     skl_blend_args fast; /* first: the pool passes &fast.base */

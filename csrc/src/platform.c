@@ -1,5 +1,8 @@
 /* platform.c - threads, locks, aligned memory and the CPU count (platform.h): Win32 on Windows (SRW locks,
  * condition variables, _beginthreadex; nothing beyond KERNEL32 and the C runtime), POSIX threads elsewhere. */
+#if defined(__linux__)
+#define _DEFAULT_SOURCE /* madvise and MADV_HUGEPAGE, which -D_POSIX_C_SOURCE alone hides */
+#endif
 #if defined(__APPLE__)
 #define _DARWIN_C_SOURCE /* sysconf(_SC_NPROCESSORS_ONLN), which -D_POSIX_C_SOURCE alone hides on macOS */
 #endif
@@ -9,6 +12,9 @@
 #include <process.h>
 #else
 #include <unistd.h>
+#endif
+#if defined(__linux__)
+#include <sys/mman.h>
 #endif
 #if defined(__APPLE__)
 #include <sys/sysctl.h>
@@ -203,4 +209,17 @@ void *skl_aligned_alloc(size_t bytes)
 void skl_aligned_free(void *p)
 {
     if (p) free(((void **)p)[-1]);
+}
+
+void skl_hint_huge_pages(void *p, size_t bytes)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (!p || bytes < 2 * huge) return;
+    const uintptr_t a = ((uintptr_t)p + huge - 1) & ~(huge - 1), e = ((uintptr_t)p + bytes) & ~(huge - 1);
+    if (e > a) (void)madvise((void *)a, (size_t)(e - a), MADV_HUGEPAGE); /* a hint: its failure changes nothing */
+#else
+    (void)p;
+    (void)bytes;
+#endif
 }

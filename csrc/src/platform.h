@@ -65,4 +65,9 @@ uint32_t skl_cpu_count(void);
 void *skl_aligned_alloc(size_t bytes);
 void skl_aligned_free(void *p);
 
+/* A hint that [p, p + bytes) is large and about to be filled: on Linux its whole 2 MB pages become transparent huge
+ * pages (madvise MADV_HUGEPAGE, for the kernels that have them in "madvise" mode), so filling it takes one page fault
+ * a 2 MB instead of one a 4 KB (a bind of 1M vertices writes about 60 MB). Elsewhere, and for small blocks, nothing. */
+void skl_hint_huge_pages(void *p, size_t bytes);
+
 #endif

@@ -27,6 +27,8 @@ SKL_API const char *skl_result_string(int32_t code)
     case SKL_ERR_TRIANGLES: return "a triangle names a vertex >= n_vertices, or one vertex twice";
     case SKL_ERR_ALIGNMENT: return "an array is not aligned to its element type (4 bytes for float and uint32)";
     case SKL_ERR_BATCH: return "some items of the batch failed: each item's result says why";
+    case SKL_ERR_ORDER_NEEDED:
+        return "this pose needs some vertices' own order of influences, which the bind was not given yet";
     default: return "unknown result code";
     }
 }

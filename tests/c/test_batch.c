@@ -1,4 +1,5 @@
-/* test_batch.c - skl_deform_batch and skl_sparsify_weights, through the public ABI only. One behaviour a test. */
+/* test_batch.c - skl_deform_batch, skl_sparsify_weights and the influence order on demand (SKL_DQ_SIGN_BLENDER_LAZY,
+ * skl_bind_order_needed, skl_bind_set_order), through the public ABI only. One behaviour a test. */
 #define TEST_SEED 4242u
 #include "check.h"
 
@@ -389,7 +390,7 @@ static void test_sparsify_weights(void)
     memset(off2, SENTINEL, (n + 1) * sizeof(uint32_t));
     size_t c2 = 77;
     CHECK_RC(skl_sparsify_weights(n, g, grp, gb, nb, off2, bones, w, count - 1, &c2), SKL_ERR_INVALID_SIZE);
-    CHECK(c2 == 77 && is_sentinel((float *)off2, n + 1));
+    CHECK(c2 == count && is_sentinel((float *)off2, n + 1)); /* the count a second call needs */
     CHECK_RC(skl_sparsify_weights(n, g, grp, gb, nb, off, bones, w, count, &count), SKL_OK);
     int ok = off[0] == 0;
     size_t at = 0;
@@ -433,6 +434,318 @@ static void test_sparsify_weights(void)
     free(w);
 }
 
+/* Many vertices (several scatter tiles, a partial last one) and a capacity guessed too large: the same CSR as the
+ * influences counted one by one. */
+static void test_sparsify_tiles(void)
+{
+    const size_t n = 5000 + 123, g = 7, nb = 9;
+    float *dense = calloc(n * g, sizeof(float));
+    uint32_t gb[7] = {8, 0, SKL_NO_BONE, 3, 5, 1, 2};
+    for (size_t v = 0; v < n; v++)
+        for (size_t k = 0; k < g; k++)
+            if (rnd() % 4 == 0) dense[k * n + v] = rndf(0.001f, 2.0f);
+    const float *grp[7];
+    for (size_t k = 0; k < g; k++) grp[k] = dense + k * n;
+    const size_t cap = n * g;
+    uint32_t *off = malloc((n + 1) * sizeof(uint32_t)), *bones = malloc(cap * sizeof(uint32_t));
+    float *w = malloc(cap * sizeof(float));
+    size_t count = 0;
+    CHECK_RC(skl_sparsify_weights(n, g, grp, gb, nb, off, bones, w, cap, &count), SKL_OK);
+    int ok = off[0] == 0;
+    size_t at = 0;
+    for (size_t v = 0; v < n; v++) {
+        ok &= off[v] == at;
+        for (size_t k = 0; k < g; k++)
+            if (gb[k] != SKL_NO_BONE && dense[k * n + v] > 0.0f) {
+                ok &= bones[at] == gb[k] && w[at] == dense[k * n + v];
+                at++;
+            }
+    }
+    CHECK(ok && off[n] == at && count == at);
+    free(dense);
+    free(off);
+    free(bones);
+    free(w);
+}
+
+/* A skin for the order tests: each vertex's influences in a random own order (ord_*) and the same ones in bone
+ * order (grp_*: what a bulk read of vertex groups gives), and wide poses (bones up to 180 degrees apart, so
+ * Blender's sign rule depends on the order at many vertices). */
+typedef struct order_skin {
+    size_t n, nb;
+    float *pos;
+    uint32_t *off, *ord_bone, *grp_bone;
+    float *ord_w, *grp_w;
+    float *m;
+} order_skin;
+
+static void order_skin_make(order_skin *s, size_t n, size_t nb)
+{
+    s->n = n;
+    s->nb = nb;
+    s->pos = malloc(3 * n * sizeof(float));
+    s->off = malloc((n + 1) * sizeof(uint32_t));
+    s->ord_bone = malloc(4 * n * sizeof(uint32_t));
+    s->grp_bone = malloc(4 * n * sizeof(uint32_t));
+    s->ord_w = malloc(4 * n * sizeof(float));
+    s->grp_w = malloc(4 * n * sizeof(float));
+    size_t k = 0;
+    for (size_t v = 0; v < n; v++) {
+        for (int c = 0; c < 3; c++) s->pos[3 * v + (size_t)c] = rndf(-2.0f, 2.0f);
+        s->off[v] = (uint32_t)k;
+        const size_t cnt = 1 + rnd() % 4u, first = k;
+        for (size_t j = 0; j < cnt; j++) {
+            uint32_t b;
+            int again;
+            do { /* distinct bones a vertex (a group is a bone) */
+                b = rnd() % (uint32_t)nb;
+                again = 0;
+                for (size_t x = first; x < k; x++) again |= s->ord_bone[x] == b;
+            } while (again);
+            s->ord_bone[k] = b;
+            s->ord_w[k++] = rndf(0.05f, 1.0f);
+        }
+        /* the same influences by ascending bone */
+        for (size_t j = first; j < k; j++) {
+            s->grp_bone[j] = s->ord_bone[j];
+            s->grp_w[j] = s->ord_w[j];
+        }
+        for (size_t j = first + 1; j < k; j++)
+            for (size_t x = j; x > first && s->grp_bone[x - 1] > s->grp_bone[x]; x--) {
+                uint32_t tb = s->grp_bone[x];
+                float tw = s->grp_w[x];
+                s->grp_bone[x] = s->grp_bone[x - 1];
+                s->grp_w[x] = s->grp_w[x - 1];
+                s->grp_bone[x - 1] = tb;
+                s->grp_w[x - 1] = tw;
+            }
+    }
+    s->off[n] = (uint32_t)k;
+    s->m = malloc(12 * nb * sizeof(float));
+}
+
+/* A rigid pose: each bone turned about a random axis by up to `spread` radians. */
+static void order_pose(order_skin *s, float spread)
+{
+    for (size_t b = 0; b < s->nb; b++) {
+        float ax[3] = {rndf(-1, 1), rndf(-1, 1), rndf(-1, 1)};
+        float l = sqrtf(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]) + 1e-6f;
+        for (int c = 0; c < 3; c++) ax[c] /= l;
+        float a = rndf(-spread, spread), cs = cosf(a), sn = sinf(a), t = 1.0f - cs;
+        float *m = s->m + 12 * b;
+        const float x = ax[0], y = ax[1], z = ax[2];
+        float r[9] = {t * x * x + cs, t * x * y - sn * z, t * x * z + sn * y, t * x * y + sn * z, t * y * y + cs,
+                      t * y * z - sn * x, t * x * z - sn * y, t * y * z + sn * x, t * z * z + cs};
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) m[4 * i + j] = r[3 * i + j];
+            m[4 * i + 3] = rndf(-0.5f, 0.5f);
+        }
+    }
+}
+
+static void order_skin_free(order_skin *s)
+{
+    free(s->pos);
+    free(s->off);
+    free(s->ord_bone);
+    free(s->grp_bone);
+    free(s->ord_w);
+    free(s->grp_w);
+    free(s->m);
+}
+
+static skl_bind *order_bind(const order_skin *s, int lazy, float blend)
+{
+    skl_bind_options o;
+    memset(&o, 0, sizeof o);
+    o.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    o.dq_sign = lazy ? SKL_DQ_SIGN_BLENDER_LAZY : SKL_DQ_SIGN_BLENDER;
+    o.blend_factor = blend;
+    skl_bind *b = NULL;
+    CHECK_RC(skl_bind_create(s->n, s->pos, NULL, s->off, lazy ? s->grp_bone : s->ord_bone, lazy ? s->grp_w : s->ord_w,
+                             s->nb, &o, &b), SKL_OK);
+    return b;
+}
+
+/* Gives the lazy bind the own order of the vertices listed (their ord_* influences). */
+static int32_t give_order(skl_bind *b, const order_skin *s, const uint32_t *vs, size_t nv)
+{
+    uint32_t *off = malloc((nv + 1) * sizeof(uint32_t)), *bones = malloc((4 * nv + 1) * sizeof(uint32_t));
+    size_t k = 0;
+    off[0] = 0;
+    for (size_t j = 0; j < nv; j++) {
+        for (uint32_t e = s->off[vs[j]]; e < s->off[vs[j] + 1]; e++) bones[k++] = s->ord_bone[e];
+        off[j + 1] = (uint32_t)k;
+    }
+    int32_t rc = skl_bind_set_order(b, nv, vs, off, bones);
+    free(off);
+    free(bones);
+    return rc;
+}
+
+/* A lazy bind from the influences in bone order: where the pose leaves the order no say, every method's deform is
+ * bitwise the one of a bind given each vertex's own order; where it has one, the deform refuses (nothing written),
+ * skl_bind_order_needed names the vertices, and once they got their order the deform is again bitwise the same. */
+static void test_lazy_order_bitwise(void)
+{
+    skl_context *ctx = new_ctx(2, 0);
+    if (!ctx) return;
+    order_skin s;
+    order_skin_make(&s, 3000, 24);
+    skl_bind *want = order_bind(&s, 0, 0.4f), *lazy = order_bind(&s, 1, 0.4f);
+    uint32_t *tri = malloc(3 * 900 * sizeof(uint32_t));
+    for (size_t t = 0; t < 3 * 900; t++) tri[t] = (uint32_t)t;
+    CHECK_RC(skl_bind_compute_cor(ctx, want, 900, tri, 0.0f, 0.0f), SKL_OK);
+    CHECK_RC(skl_bind_compute_cor(ctx, lazy, 900, tri, 0.0f, 0.0f), SKL_OK);
+    free(tri);
+    float *a = malloc(3 * s.n * sizeof(float)), *b = malloc(3 * s.n * sizeof(float));
+    uint32_t *need = malloc(s.n * sizeof(uint32_t));
+    size_t count = 0;
+    int refused = 0, resolved = 0;
+    /* narrow poses first (no order needed), then wide ones */
+    const float spreads[6] = {0.3f, 0.6f, 3.1f, 3.1f, 3.1f, 3.1f};
+    for (int p = 0; p < 6; p++) {
+        order_pose(&s, spreads[p]);
+        for (int32_t method = SKL_METHOD_LBS; method <= SKL_METHOD_COR; method++) {
+            CHECK_RC(skl_deform(ctx, want, method, s.m, s.nb, a, NULL, s.n), SKL_OK);
+            sentinel(b, 3 * s.n);
+            int32_t rc = skl_deform(ctx, lazy, method, s.m, s.nb, b, NULL, s.n);
+            CHECK_RC(skl_bind_order_needed(ctx, lazy, method, s.m, s.nb, need, s.n, &count), SKL_OK);
+            if (rc == SKL_ERR_ORDER_NEEDED) {
+                refused++;
+                CHECK(is_sentinel(b, 3 * s.n));
+                CHECK(count > 0 && count < s.n / 2); /* the vertices where bones meet about 180 degrees apart */
+                CHECK(method != SKL_METHOD_LBS && p >= 2);
+                for (size_t j = 1; j < count; j++) CHECK(need[j - 1] < need[j]);
+                CHECK_RC(give_order(lazy, &s, need, count), SKL_OK);
+                CHECK_RC(skl_bind_order_needed(ctx, lazy, method, s.m, s.nb, need, s.n, &count), SKL_OK);
+                CHECK(count == 0);
+                resolved++;
+                rc = skl_deform(ctx, lazy, method, s.m, s.nb, b, NULL, s.n);
+            }
+            CHECK_RC(rc, SKL_OK);
+            CHECK(count == 0);
+            CHECK(memcmp(a, b, 3 * s.n * sizeof(float)) == 0);
+        }
+    }
+    CHECK(refused > 0 && resolved == refused);
+    /* the same pose again needs nothing more */
+    CHECK_RC(skl_deform(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, b, NULL, s.n), SKL_OK);
+    skl_bind_destroy(want);
+    skl_bind_destroy(lazy);
+    free(a);
+    free(b);
+    free(need);
+    order_skin_free(&s);
+    skl_context_destroy(ctx);
+}
+
+/* A batch item of a lazy bind that needs an order fails alone with SKL_ERR_ORDER_NEEDED; bad calls of the order
+ * functions are refused and change nothing. */
+static void test_lazy_order_errors(void)
+{
+    skl_context *ctx = new_ctx(2, 0);
+    if (!ctx) return;
+    order_skin s;
+    order_skin_make(&s, 700, 12);
+    skl_bind *lazy = order_bind(&s, 1, 0.0f), *plain = order_bind(&s, 0, 0.0f);
+    order_pose(&s, 3.1f);
+    uint32_t *need = malloc(s.n * sizeof(uint32_t));
+    size_t count = 0, c2 = 0;
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, need, s.n, &count), SKL_OK);
+    CHECK(count > 1);
+    /* too small a capacity: the count, nothing else */
+    memset(need, 0xFF, s.n * sizeof(uint32_t));
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, need, count - 1, &c2), SKL_ERR_INVALID_SIZE);
+    CHECK(c2 == count && need[0] == 0xFFFFFFFFu);
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_LBS, s.m, s.nb, NULL, 0, &c2), SKL_OK);
+    CHECK(c2 == 0);
+    CHECK_RC(skl_bind_order_needed(ctx, plain, SKL_METHOD_DQS, s.m, s.nb, NULL, 0, &c2), SKL_OK);
+    CHECK(c2 == 0); /* a bind given every order needs none */
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, 7, s.m, s.nb, NULL, 0, &c2), SKL_ERR_METHOD);
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb - 1, NULL, 0, &c2), SKL_ERR_INVALID_SIZE);
+    const float keep = s.m[5];
+    s.m[5] = NAN;
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, NULL, 0, &c2), SKL_ERR_NOT_FINITE);
+    s.m[5] = keep;
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, NULL, 0, &c2), SKL_OK);
+    CHECK(c2 == count);
+
+    /* batch: the lazy item fails alone, the plain one is deformed */
+    float *o1 = malloc(3 * s.n * sizeof(float)), *o2 = malloc(3 * s.n * sizeof(float));
+    skl_batch_item it[2];
+    memset(it, 0, sizeof it);
+    for (int i = 0; i < 2; i++) {
+        it[i].bind = i ? plain : lazy;
+        it[i].bone_matrices = s.m;
+        it[i].out_positions = i ? o2 : o1;
+        it[i].n_bones = s.nb;
+        it[i].n_vertices = s.n;
+        it[i].method = SKL_METHOD_DQS;
+    }
+    sentinel(o1, 3 * s.n);
+    float *mo = malloc(12 * s.nb * sizeof(float));
+    sentinel(mo, 12 * s.nb);
+    it[0].out_matrices = mo;
+    CHECK_RC(skl_deform_batch(ctx, it, 2), SKL_ERR_BATCH);
+    CHECK(it[0].result == SKL_ERR_ORDER_NEEDED && it[1].result == SKL_OK && is_sentinel(o1, 3 * s.n));
+    CHECK(memcmp(mo, s.m, 12 * s.nb * sizeof(float)) == 0); /* the pose to ask skl_bind_order_needed */
+    free(mo);
+
+    /* set_order: each bad argument refused, nothing changed */
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, need, s.n, &count), SKL_OK);
+    uint32_t v0 = need[0], offs[2] = {0, 0}, bones[8];
+    for (uint32_t e = s.off[v0]; e < s.off[v0 + 1]; e++) bones[offs[1]++] = s.ord_bone[e];
+    uint32_t off_short[2] = {0, offs[1] - 1}; /* a kept bone missing */
+    CHECK_RC(skl_bind_set_order(lazy, 1, &v0, off_short, bones), SKL_ERR_INVALID_SIZE);
+    uint32_t bad_v = (uint32_t)s.n;
+    CHECK_RC(skl_bind_set_order(lazy, 1, &bad_v, offs, bones), SKL_ERR_INVALID_SIZE);
+    uint32_t off_bad[2] = {1, 2};
+    CHECK_RC(skl_bind_set_order(lazy, 1, &v0, off_bad, bones), SKL_ERR_OFFSETS);
+    const uint32_t save = bones[0];
+    bones[0] = (uint32_t)s.nb;
+    CHECK_RC(skl_bind_set_order(lazy, 1, &v0, offs, bones), SKL_ERR_BONE_INDEX);
+    bones[0] = save;
+    CHECK_RC(skl_bind_set_order(NULL, 1, &v0, offs, bones), SKL_ERR_NULL_ARGUMENT);
+    CHECK_RC(skl_bind_set_order(lazy, 1, NULL, offs, bones), SKL_ERR_NULL_ARGUMENT);
+    CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, NULL, 0, &c2), SKL_OK);
+    CHECK(c2 == count); /* nothing changed */
+    /* a repeated bone and extra bones the bind did not keep are skipped */
+    uint32_t ext[12], off_ext[2] = {0, 0};
+    ext[off_ext[1]++] = (bones[0] + 1) % (uint32_t)s.nb == bones[1] ? (bones[0] + 2) % (uint32_t)s.nb
+                                                                   : (bones[0] + 1) % (uint32_t)s.nb;
+    for (uint32_t e = 0; e < offs[1]; e++) {
+        ext[off_ext[1]++] = bones[e];
+        ext[off_ext[1]++] = bones[e];
+    }
+    int extra_kept = 0;
+    for (uint32_t e = 0; e < offs[1]; e++) extra_kept |= bones[e] == ext[0];
+    if (!extra_kept) {
+        CHECK_RC(skl_bind_set_order(lazy, 1, &v0, off_ext, ext), SKL_OK);
+        CHECK_RC(skl_bind_order_needed(ctx, lazy, SKL_METHOD_DQS, s.m, s.nb, NULL, 0, &c2), SKL_OK);
+        CHECK(c2 == count - 1);
+    }
+    /* the strongest-influence rule keeps no order */
+    skl_bind_options o;
+    memset(&o, 0, sizeof o);
+    o.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    o.dq_sign = SKL_DQ_SIGN_STRONGEST;
+    skl_bind *strong = NULL;
+    CHECK_RC(skl_bind_create(s.n, s.pos, NULL, s.off, s.ord_bone, s.ord_w, s.nb, &o, &strong), SKL_OK);
+    CHECK_RC(skl_bind_set_order(strong, 1, &v0, offs, bones), SKL_ERR_OPTIONS);
+    o.dq_sign = 3;
+    skl_bind *none = NULL;
+    CHECK_RC(skl_bind_create(s.n, s.pos, NULL, s.off, s.ord_bone, s.ord_w, s.nb, &o, &none), SKL_ERR_OPTIONS);
+    skl_bind_destroy(strong);
+    skl_bind_destroy(lazy);
+    skl_bind_destroy(plain);
+    free(need);
+    free(o1);
+    free(o2);
+    order_skin_free(&s);
+    skl_context_destroy(ctx);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -444,6 +757,9 @@ int main(int argc, char **argv)
     RUN(test_pose_source_composes);
     RUN(test_hostile_pose_source);
     RUN(test_sparsify_weights);
+    RUN(test_sparsify_tiles);
+    RUN(test_lazy_order_bitwise);
+    RUN(test_lazy_order_errors);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed ? 1 : 0;
 }

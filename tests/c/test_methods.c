@@ -411,7 +411,7 @@ static void test_blend_option_errors(void)
     o = blend_options(NULL, 1.0001f);
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_ERR_OUT_OF_RANGE);
     o = blend_options(NULL, 0.5f);
-    o.dq_sign = 2; /* neither rule */
+    o.dq_sign = 3; /* no rule (2 is SKL_DQ_SIGN_BLENDER_LAZY) */
     CHECK_RC(skl_bind_create(m.n, m.pos, m.nrm, m.off, m.bone, m.w, 2, &o, &b), SKL_ERR_OPTIONS);
     o = blend_options(NULL, 0.5f);
     o.layout = 3;
