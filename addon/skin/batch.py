@@ -266,7 +266,9 @@ def _check(p, obj, depsgraph, render):
         if obj.skinlab.method != p.method:
             return 'slow'
         a = _pose(p.arm, depsgraph, _frame_id)
-        if a.error is not None:
+        if a.error is not None or _plans.get(p.key) is not p:
+            # (_pose drops the plans of an armature whose bone count or rest changed: their pose source pointed at
+            # the old pose buffer, and their bone map at the old bones)
             return 'slow'
         mw = obj.evaluated_get(depsgraph).matrix_world
         rel = mw.inverted_safe() @ a.arm_world

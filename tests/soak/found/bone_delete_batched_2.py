@@ -1,0 +1,40 @@
+"""Soak reproducer (fixed: the batch deformed a plan its armature's new bone count had just dropped, from the
+old pose buffer): divergence at bone_delete (pair 3).
+
+2.95e+08 of the diagonal off the twin (vertex 6, LBS); status 'Skinning 104 vertices with 4 bones (LBS)' (says skinning: a status that lies)
+
+Found on Blender 3.4.1, seed 2, step 15 of the session; shrunk to 2 steps (24 shrink trials).
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/bone_delete_batched_2.py
+      (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
+"""
+import os
+import sys
+
+_d = os.path.dirname(os.path.abspath(__file__))  # up to the checkout that holds tests/soak
+while not os.path.exists(os.path.join(_d, "tests", "soak", "soak.py")) and _d != os.path.dirname(_d):
+    _d = os.path.dirname(_d)
+sys.path.insert(0, os.path.join(_d, "tests", "soak"))
+import soak  # noqa: E402
+
+EXPECT = ['divergence', 'bone_delete']
+SCENE = {'rigs': [{'arm': False,
+                   'bones': 4,
+                   'helper': False,
+                   'id': 1,
+                   'keys': 1,
+                   'meshes': [{'after': None,
+                               'deformer': None,
+                               'id': 3,
+                               'kind': 'tube',
+                               'method': 'LBS',
+                               'parent': False,
+                               'seed': 772431397,
+                               'shape_keys': 0}],
+                   'seed': 858700314}]}
+STEPS = [
+    ['skin_add', {'pair': 3, 'via': 'api'}],
+    ['bone_delete', {'bone': 'Bone1', 'rig': 1}],
+]
+
+if __name__ == "__main__":
+    soak.reproduce(SCENE, STEPS)
