@@ -6,6 +6,8 @@
 #   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
 #   bench/run.sh flags      the block kernels per build of the library: -O2, -O3, each with -march=native, and
 #                           csrc/Makefile's own flags (-> build/bench/flags.txt, flags.md)
+#   bench/run.sh instructions  instructions a vertex of each block kernel under callgrind (AVX2: valgrind has no
+#                           AVX-512), repeatable under any machine load (-> build/bench/instructions.txt, .md)
 #   bench/run.sh shot       one rig, many meshes, against the floor of the design (-> build/bench/shot-VERSION.json, .md);
 #                           extra arguments go to bench/blender/bench_shot.py (e.g. `bench/run.sh shot --shapes 200x5000`)
 #   bench/run.sh stack      a deformer before the skinning, and the mask, on every Blender (-> blender-stack-VERSION.*)
@@ -85,6 +87,44 @@ flags() {
   cat "$OUT/flags.md"
 }
 
+# Each case in its own callgrind run of bench_instr: instructions of R deforms (nothing else: the program zeroes and
+# dumps callgrind's counters around them) over R x vertices. Extra arguments go to bench_instr (--vertices, --reps).
+instructions() {
+  local mesh method outputs pose cg ir line
+  command -v valgrind >/dev/null || { echo "bench: instructions needs valgrind (Debian package valgrind)" >&2; return 1; }
+  python3 bench/kernel/extract_glb.py data/gltf/CesiumMan.glb "$OUT/cesiumman.skin" &&
+    make -s -C bench/kernel "$PWD/$OUT/bench_instr" || return 1
+  cg=$(mktemp -d)
+  : > "$OUT/instructions.txt"
+  for mesh in tree cesiumman; do
+    for outputs in positions normals; do
+      for method in lbs dqs; do
+        for pose in rigid $([ $method = dqs ] && echo wide wide-strongest); do
+          line=$(valgrind --tool=callgrind --callgrind-out-file="$cg/out" "$OUT/bench_instr" --skin "$OUT/cesiumman.skin" \
+            "$@" $mesh $method $outputs default $pose 2>/dev/null) || { rm -rf "$cg"; echo "bench: bench_instr failed" >&2; return 1; }
+          ir=$(awk '/^summary:/ {print $2}' "$cg/out.1")
+          # line: vertices N reps R simd S
+          echo "$mesh $method $outputs $pose $ir $line" >> "$OUT/instructions.txt"
+          rm -f "$cg"/out*
+        done
+      done
+    done
+  done
+  rm -rf "$cg"
+  {
+    echo "# Instructions a vertex (callgrind)"
+    echo
+    echo "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2-), $(date -u +%Y-%m-%dT%H:%M:%SZ), commit $(git rev-parse --short HEAD 2>/dev/null)."
+    echo "Instructions of the deforms alone over deforms x vertices, 1 thread, under valgrind $(valgrind --version | sed 's/valgrind-//'),"
+    echo "whose CPU has no AVX-512: these are the AVX2 kernels (the context's level is in the last column)."
+    echo
+    echo "| mesh | method | outputs | pose | instructions a vertex | vertices | level |"
+    echo "|---|---|---|---|---|---|---|"
+    awk '{printf "| %s | %s | %s | %s | %.1f | %s | %s |\n", $1, toupper($2), $3, $4, $5 / ($7 * $9), $7, $11}' "$OUT/instructions.txt"
+  } > "$OUT/instructions.md"
+  cat "$OUT/instructions.md"
+}
+
 case "$what" in
   all) kernel "$@" || status=1; blender_all || status=1; blender_all bench/blender/bench_shot.py || status=1 ;;
   kernel) kernel "$@" || status=1 ;;
@@ -93,6 +133,7 @@ case "$what" in
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
   flags) flags "$@" || status=1 ;;
   shot) blender_all bench/blender/bench_shot.py "$@" || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|shot|stack] [options]" >&2; exit 2 ;;
+  instructions) instructions "$@" || status=1 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack] [options]" >&2; exit 2 ;;
 esac
 exit $status

@@ -17,6 +17,8 @@ OBJS := $(SRCS:%.c=$(OBJ)/%.o)
 METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
 # bench_flags (the block kernels per library build; bench/run.sh flags)
 FLAGS_OBJS := $(OBJ)/flags.o $(OBJ)/mesh.o
+# bench_instr (one case under callgrind; bench/run.sh instructions): needs valgrind's headers, so not in `all`
+INSTR_OBJS := $(OBJ)/instr.o $(OBJ)/mesh.o
 
 .PHONY: all objects clean FORCE
 all: $(OUT)/bench_kernel $(OUT)/bench_methods $(OUT)/bench_flags
@@ -34,6 +36,9 @@ $(OUT)/bench_methods: $(METHODS_OBJS) $(LIBDIR)/libskinlab.so FORCE
 
 $(OUT)/bench_flags: $(FLAGS_OBJS) $(LIBDIR)/libskinlab.so FORCE
 	$(CC) $(ALL_CFLAGS) -o $@ $(FLAGS_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
+
+$(OUT)/bench_instr: $(INSTR_OBJS) $(LIBDIR)/libskinlab.so FORCE
+	$(CC) $(ALL_CFLAGS) -o $@ $(INSTR_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
 
 $(OBJ):
 	mkdir -p $@

@@ -38,37 +38,45 @@ AVX2_INLINE void transpose8(__m256 r[8]) {
     r[7] = _mm256_permute2f128_ps(u3, u7, 0x31);
 }
 
-/* xyz of 8 consecutive vertices into x, y, z (lane l = vertex l). Reads 4 floats past vertex 7 (the bind pads). */
+/* xyz of 8 consecutive vertices (24 floats, nothing read past them) into x, y, z (lane l = vertex l): per 128-bit
+ * half, r0 = x0 y0 z0 x1, r1 = y1 z1 x2 y2, r2 = z2 x3 y3 z3 (vertices 4-7 in the upper half), then 5 shuffles. */
 AVX2_INLINE void load_soa3(const float *p, __m256 *x, __m256 *y, __m256 *z) {
-    __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
-    __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 3)), _mm_loadu_ps(p + 15), 1);
-    __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 6)), _mm_loadu_ps(p + 18), 1);
-    __m256 r3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 9)), _mm_loadu_ps(p + 21), 1);
-    __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
-    __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
-    *x = _mm256_shuffle_ps(t0, t2, 0x44);
-    *y = _mm256_shuffle_ps(t0, t2, 0xEE);
-    *z = _mm256_shuffle_ps(t1, t3, 0x44);
+    const __m256 r0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p)), _mm_loadu_ps(p + 12), 1);
+    const __m256 r1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 4)), _mm_loadu_ps(p + 16), 1);
+    const __m256 r2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(p + 8)), _mm_loadu_ps(p + 20), 1);
+    const __m256 yz = _mm256_shuffle_ps(r0, r1, _MM_SHUFFLE(1, 0, 2, 1)); /* y0 z0 y1 z1 */
+    const __m256 xy = _mm256_shuffle_ps(r1, r2, _MM_SHUFFLE(2, 1, 3, 2)); /* x2 y2 x3 y3 */
+    *x = _mm256_shuffle_ps(r0, xy, _MM_SHUFFLE(2, 0, 3, 0));
+    *y = _mm256_shuffle_ps(yz, xy, _MM_SHUFFLE(3, 1, 2, 0));
+    *z = _mm256_shuffle_ps(yz, r2, _MM_SHUFFLE(3, 0, 3, 1));
 }
 
-/* The first n (1..8) vertices of x, y, z to o, in vertex order so each 16-byte store's overhang is rewritten by
- * the next; more: whether the chunk goes on after this group (then vertex 7 may overhang too). */
-AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n, int more) {
-    __m256 t0 = _mm256_unpacklo_ps(x, y), t1 = _mm256_unpackhi_ps(x, y);
-    __m256 t2 = _mm256_unpacklo_ps(z, z), t3 = _mm256_unpackhi_ps(z, z);
-    __m256 r0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
-    __m256 r1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
-    __m256 r2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
-    __m256 r3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+/* The first n (1..8) vertices of x, y, z to o. A whole group goes out as three 32-byte stores (the inverse of
+ * load_soa3's shuffles); a shorter one vertex by vertex, in vertex order so each 16-byte store's overhang is
+ * rewritten by the next, the last one stored as 3 floats. */
+AVX2_INLINE void store_soa3(float *o, __m256 x, __m256 y, __m256 z, size_t n) {
+    const __m256 t0 = _mm256_shuffle_ps(x, y, _MM_SHUFFLE(2, 0, 2, 0)); /* x0 x2 y0 y2 */
+    const __m256 t1 = _mm256_shuffle_ps(y, z, _MM_SHUFFLE(3, 1, 3, 1)); /* y1 y3 z1 z3 */
+    const __m256 t2 = _mm256_shuffle_ps(z, x, _MM_SHUFFLE(3, 1, 2, 0)); /* z0 z2 x1 x3 */
+    const __m256 a0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(2, 0, 2, 0)); /* x0 y0 z0 x1 */
+    const __m256 a1 = _mm256_shuffle_ps(t1, t0, _MM_SHUFFLE(3, 1, 2, 0)); /* y1 z1 x2 y2 */
+    const __m256 a2 = _mm256_shuffle_ps(t2, t1, _MM_SHUFFLE(3, 1, 3, 1)); /* z2 x3 y3 z3 */
+    if (n == 8) {
+        _mm256_storeu_ps(o, _mm256_permute2f128_ps(a0, a1, 0x20));
+        _mm256_storeu_ps(o + 8, _mm256_permute2f128_ps(a2, a0, 0x30));
+        _mm256_storeu_ps(o + 16, _mm256_permute2f128_ps(a1, a2, 0x31));
+        return;
+    }
+    const __m256 t4 = _mm256_unpacklo_ps(x, y), t5 = _mm256_unpackhi_ps(x, y);
+    const __m256 t6 = _mm256_unpacklo_ps(z, z), t7 = _mm256_unpackhi_ps(z, z);
+    const __m256 r0 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 r1 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
+    const __m256 r2 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0));
+    const __m256 r3 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
     __m128 v[8] = {_mm256_castps256_ps128(r0),   _mm256_castps256_ps128(r1),   _mm256_castps256_ps128(r2),
                    _mm256_castps256_ps128(r3),   _mm256_extractf128_ps(r0, 1), _mm256_extractf128_ps(r1, 1),
                    _mm256_extractf128_ps(r2, 1), _mm256_extractf128_ps(r3, 1)};
-    if (n == 8) {
-        for (int l = 0; l < 7; l++) _mm_storeu_ps(o + 3 * l, v[l]);
-        store3(o + 21, v[7], more);
-    } else {
-        for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
-    }
+    for (size_t l = 0; l < n; l++) store3(o + 3 * l, v[l], l + 1 < n);
 }
 
 /* x + inv2 v x (v x x + w x), lane-wise: the rotation by the unnormalised quaternion (W, X, Y, Z). */

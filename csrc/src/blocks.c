@@ -28,6 +28,8 @@ void skl_blocks_free(skl_bind *b)
     free(b->blocks);
     free(b->entries);
     skl_aligned_free(b->entry_w);
+    free(b->ord_entry);
+    b->ord_entry = NULL;
     b->chunk_block = NULL;
     b->blocks = NULL;
     b->entries = NULL;
@@ -95,7 +97,10 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
     b->blocks = malloc((n_blocks ? n_blocks : 1) * sizeof *b->blocks);
     b->entries = malloc((n_entries ? n_entries : 1) * sizeof *b->entries);
     b->entry_w = skl_aligned_alloc((n_entries ? n_entries : 1) * SKL_BLOCK * sizeof(float));
-    if (!b->blocks || !b->entries || !b->entry_w) goto oom;
+    /* Blender's sign rule on x86-64 (the AVX2 and AVX-512 kernels): each vertex's influences in the caller's order as
+     * entries of its block */
+    if (b->order && SKL_X86_64) b->ord_entry = calloc(b->n_slots ? b->n_slots : 1, 1);
+    if (!b->blocks || !b->entries || !b->entry_w || (b->order && !b->ord_entry)) goto oom;
     b->n_blocks = n_blocks;
     b->n_entries = n_entries;
 
@@ -139,6 +144,14 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
                     if (uniform) E[e].pair = pr[s];
                     if (j == 0) E[e].strong = (uint16_t)(E[e].strong | (1u << l));
                 }
+                if (b->ord_entry) /* padding slots (no weight) keep entry 0; so does a block of over 255 entries */
+                    for (size_t r = 0; r < k; r++) {
+                        const size_t s = skl_slot(i, b->order[b->chunk_base[c] + skl_slot(i, r, k)], k);
+                        if (!(w[s] > 0.0f) || m > 255) continue;
+                        size_t e = 0;
+                        while (list[e] != bo[s]) e++;
+                        b->ord_entry[b->chunk_base[c] + skl_slot(i, r, k)] = (uint8_t)e;
+                    }
             }
             ent += m;
         }

@@ -88,19 +88,24 @@ static int vertex_agrees(const float *dqs, const float *w, const uint16_t *bo, s
 /* May the rules part on some vertex of chunk c? Only if the chunk holds two marked bones, and then a vertex holding
  * two of them fails the exact test. The answer depends on the chunk's own vertices only (the marks just skip the
  * test where it must pass), whatever else the bind holds. */
-int skl_sign_chunk_differs(const skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c)
+int skl_sign_chunk_marked(const skl_bind *b, const uint8_t *suspect, size_t c)
 {
-    const size_t k = b->chunk_k[c], nv = skl_chunk_vertices(b, c);
-    if (k < 2) return 0;
+    if (b->chunk_k[c] < 2) return 0;
     unsigned marked = 0;
     for (uint32_t e = b->chunk_union_at[c]; e < b->chunk_union_at[c + 1] && marked < 2; e++)
         marked += suspect[b->chunk_union[e]];
-    if (marked < 2) return 0;
+    return marked >= 2;
+}
+
+int skl_sign_chunk_differs(const skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c)
+{
+    if (!skl_sign_chunk_marked(b, suspect, c)) return 0;
+    const size_t k = b->chunk_k[c], nv = skl_chunk_vertices(b, c);
     const float *w = b->weights + b->chunk_base[c];
     const uint16_t *bo = b->bones + b->chunk_base[c];
     for (size_t i = 0; i < nv; i++) {
         const size_t s0 = skl_slot(i, 0, k);
-        marked = 0;
+        unsigned marked = 0;
         for (size_t j = 0; j < k; j++) marked += w[s0 + 8 * j] > 0.0f && suspect[bo[s0 + 8 * j]];
         if (marked >= 2 && !vertex_agrees(dqs, w + s0, bo + s0, k)) return 1;
     }

@@ -85,6 +85,10 @@ struct skl_bind {
     struct skl_block *blocks;
     struct skl_block_entry *entries;
     float *entry_w;        /* 16 a entry, 64-byte aligned */
+    /* Blender's sign rule on the blocks (with order): ord_entry[slot(i, r, k)] is the index, among the entries of
+     * vertex i's block, of its r-th influence in the caller's order (0 for a padding slot), so a SIMD kernel can
+     * follow each lane's own order with in-register lookups. n_slots bytes, or NULL. */
+    uint8_t *ord_entry;
     size_t n_blocks, n_entries;
 };
 
@@ -278,6 +282,10 @@ uint64_t skl_sign_blender(const float *dqs, const float *w, const uint16_t *bo, 
 int skl_sign_test(uint8_t *suspect, int8_t *sigma, const float *dqs, const struct skl_bind *b);
 /* May the rules part on some vertex of chunk c (after skl_sign_test returned 1)? Depends on c's vertices only. */
 int skl_sign_chunk_differs(const struct skl_bind *b, const float *dqs, const uint8_t *suspect, size_t c);
+/* Its first, cheap half: does chunk c hold two marked bones at all? Where it does not, the rules agree on every
+ * vertex of c. The block kernels take Blender's rule on every marked chunk, which costs them less than the exact test
+ * (where the rules agree they give the strongest rule's result then, bitwise: see the top of dq_sign.c). */
+int skl_sign_chunk_marked(const struct skl_bind *b, const uint8_t *suspect, size_t c);
 /* Blender's rule on the lanes of one block (vertices g .. g+n-1 of chunk c, entries E[0..m)): bit l of neg[u] set
  * where entry u's dual quaternion is negated for lane l (each lane signed against its own first influence). */
 void skl_sign_block_masks(const struct skl_bind *b, const float *dqs, size_t c, size_t g, size_t n,

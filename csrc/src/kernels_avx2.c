@@ -72,7 +72,7 @@ AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
                 _mm256_fmadd_ps(A01[1], px, _mm256_fmadd_ps(A01[5], py, _mm256_fmadd_ps(A23[1], pz, A23[5])));
             const __m256 oz =
                 _mm256_fmadd_ps(A01[2], px, _mm256_fmadd_ps(A01[6], py, _mm256_fmadd_ps(A23[2], pz, A23[6])));
-            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng);
             /* cof(A) n = n.x (a1 x a2) + n.y (a2 x a0) + n.z (a0 x a1), a0 a1 a2 the columns */
             const __m256 a0x = A01[0], a0y = A01[1], a0z = A01[2], a1x = A01[4], a1y = A01[5], a1z = A01[6];
             const __m256 a2x = A23[0], a2y = A23[1], a2z = A23[2];
@@ -90,7 +90,7 @@ AVX2_INLINE void lbs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             const __m256 rz = _mm256_fmadd_ps(nx, c12z, _mm256_fmadd_ps(ny, c20z, _mm256_mul_ps(nz, c01z)));
             __m256 uy, uz;
             const __m256 ux = unit_or_zero8(rx, ry, rz, &uy, &uz);
-            store_soa3(a->out_nrm + 3 * v, ux, uy, uz, ng, g + 8 < nv);
+            store_soa3(a->out_nrm + 3 * v, ux, uy, uz, ng);
         }
     }
 }
@@ -165,12 +165,12 @@ AVX2_INLINE void dqs_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             __m256 px, py, pz, ox, oy, oz;
             load_soa3(b->rest_pos + 3 * v, &px, &py, &pz);
             dq_point8(acc, inv2, px, py, pz, &ox, &oy, &oz);
-            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng);
             if (with_normals) {
                 __m256 nx, ny, nz;
                 load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
                 rotate8(acc[0], acc[1], acc[2], acc[3], inv2, &nx, &ny, &nz);
-                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng, g + 8 < nv);
+                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng);
             }
         }
     }
@@ -217,9 +217,23 @@ AVX2_INLINE void lbs_blend8(const skl_kernel_args *a, const half_ref *r, __m256 
 /* The blended dual quaternion of each lane (real w x y z, dual w x y z), each entry signed against the lane's
  * strongest bone: from the pair table where the whole block shares its strongest bone, else per lane, the dot summed
  * (0+2)+(1+3) as the other kernels do. */
-AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 acc[8], const uint16_t *neg) {
+AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 acc[8], const uint16_t *neg,
+                           const __m256i *nb) {
     _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++) acc[e] = _mm256_setzero_ps();
     const skl_block_entry *E = r->E;
+    if (nb) { /* Blender's rule: bit u of each lane of *nb negates entry u (block_signs8) */
+        const __m256 sign = _mm256_set1_ps(-0.0f);
+        __m256i shift = _mm256_set1_epi32(31);
+        for (size_t u = 0; u < r->B->n; u++) {
+            const float *D = a->dqs + SKL_DQ_FLOATS * E[u].bone;
+            const __m256 flip = _mm256_castsi256_ps(_mm256_sllv_epi32(*nb, shift)); /* bit u to the sign bit */
+            const __m256 w = _mm256_xor_ps(_mm256_load_ps(r->W + SKL_BLOCK * u), _mm256_and_ps(flip, sign));
+            _Pragma("GCC unroll 16") for (int e = 0; e < 8; e++)
+                acc[e] = _mm256_fmadd_ps(w, _mm256_broadcast_ss(D + e), acc[e]);
+            shift = _mm256_sub_epi32(shift, _mm256_set1_epi32(1));
+        }
+        return;
+    }
     if (neg) { /* Blender's rule: the lanes to negate, per entry (skl_sign_block_masks) */
         const __m256 sign = _mm256_set1_ps(-0.0f);
         for (size_t u = 0; u < r->B->n; u++) {
@@ -262,10 +276,74 @@ AVX2_INLINE void dq_blend8(const skl_kernel_args *a, const half_ref *r, __m256 a
     }
 }
 
+/* Blender's sign rule on the n lanes of a block (vertices g.. of chunk c) with at most 16 entries and bind->ord_entry,
+ * 8 lanes at a time: each lane's running sum as skl_sign_blender keeps it, with the same float operations in the same
+ * order (so the same choices), the lane's r-th influence in the caller's order looked up in registers: its weight
+ * selected among the lane's slots (bind->order), its real part permuted from the block's entries (ord_entry). Out, a
+ * half (8 lanes) each: nb[h] lane l bit u set where entry u is negated for that lane. */
+AVX2_INLINE void block_signs8(const skl_kernel_args *a, size_t c, size_t g, size_t n, const skl_block *B,
+                              const skl_block_entry *E, __m256i nb[2]) {
+    const skl_bind *b = a->bind;
+    const size_t k = b->chunk_k[c], m = B->n;
+    uint16_t eb[16];
+    for (size_t u = 0; u < 16; u++) eb[u] = E[u < m ? u : 0].bone;
+    __m256 lo[4], hi[4]; /* the entries' real parts, lane u = entry u (lo) or u + 8 (hi) */
+    load_half(a->dqs, eb, 0, lo);
+    if (m > 8) load_half(a->dqs, eb + 8, 0, hi);
+    else _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) hi[e] = lo[e];
+    const __m256 zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.0f);
+    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), one = _mm256_set1_epi32(1);
+    nb[0] = nb[1] = _mm256_setzero_si256();
+    for (size_t h = 0; 8 * h < n; h++) {
+        /* the half's 8 lanes are one slot group of the chunk: slot j of lane l at base + 8 j + l */
+        const size_t base = b->chunk_base[c] + skl_slot(g + 8 * h, 0, k);
+        const float *w = b->weights + base;
+        const uint8_t *ord = b->order + base, *oe = b->ord_entry + base;
+        const __m256 valid = _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)(n - 8 * h)), iota));
+        __m256 S[4];
+        __m256i neg = _mm256_setzero_si256();
+        for (size_t r = 0; r < k; r++) {
+            /* the weight of the lane's r-th influence: its slot jr's */
+            const __m256i jr = _mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(ord + 8 * r)));
+            const __m256i er = _mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(oe + 8 * r)));
+            __m256 wt = _mm256_load_ps(w);
+            __m256i jv = _mm256_setzero_si256();
+            for (size_t j = 1; j < k; j++) {
+                jv = _mm256_add_epi32(jv, one);
+                wt = _mm256_blendv_ps(wt, _mm256_load_ps(w + 8 * j), _mm256_castsi256_ps(_mm256_cmpeq_epi32(jr, jv)));
+            }
+            /* its real part: entry er's */
+            __m256 D[4];
+            _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) D[e] = _mm256_permutevar8x32_ps(lo[e], er);
+            if (m > 8) {
+                const __m256 upper = _mm256_castsi256_ps(_mm256_slli_epi32(er, 28)); /* sign bit: entry 8 or more */
+                _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++)
+                    D[e] = _mm256_blendv_ps(D[e], _mm256_permutevar8x32_ps(hi[e], er), upper);
+            }
+            if (r == 0) { /* the first influence meets a zero sum: never negated */
+                _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) S[e] = _mm256_mul_ps(wt, D[e]);
+                continue;
+            }
+            /* dot with the running sum: ((D0 s0 + D1 s1) + D2 s2) + D3 s3 */
+            const __m256 d01 = _mm256_add_ps(_mm256_mul_ps(D[0], S[0]), _mm256_mul_ps(D[1], S[1]));
+            const __m256 d = _mm256_add_ps(_mm256_add_ps(d01, _mm256_mul_ps(D[2], S[2])), _mm256_mul_ps(D[3], S[3]));
+            const __m256 live = _mm256_and_ps(_mm256_cmp_ps(wt, zero, _CMP_GT_OQ), valid);
+            const __m256 flip = _mm256_and_ps(_mm256_cmp_ps(d, zero, _CMP_LT_OQ), live);
+            neg = _mm256_or_si256(neg, _mm256_and_si256(_mm256_castps_si256(flip), _mm256_sllv_epi32(one, er)));
+            if (r + 1 == k) break;
+            /* a slot without weight adds ws D = +-0, which leaves a sum as it is (a sum that starts at +0 never
+             * becomes -0), as the scalar helper's skip does */
+            const __m256 ws = _mm256_xor_ps(wt, _mm256_and_ps(flip, sign));
+            _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) S[e] = _mm256_add_ps(S[e], _mm256_mul_ps(ws, D[e]));
+        }
+        nb[h] = neg;
+    }
+}
+
 enum { B_LBS, B_DQS };
 
-AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more, const int method,
-                          const int with_normals, const uint16_t *neg) {
+AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, const int method,
+                          const int with_normals, const uint16_t *neg, const __m256i *nb) {
     const skl_bind *b = a->bind;
     __m256 px, py, pz, ox, oy, oz;
     load_soa3(b->rest_pos + 3 * r->v, &px, &py, &pz);
@@ -275,7 +353,7 @@ AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more,
         ox = _mm256_fmadd_ps(m[0], px, _mm256_fmadd_ps(m[3], py, _mm256_fmadd_ps(m[6], pz, m[9])));
         oy = _mm256_fmadd_ps(m[1], px, _mm256_fmadd_ps(m[4], py, _mm256_fmadd_ps(m[7], pz, m[10])));
         oz = _mm256_fmadd_ps(m[2], px, _mm256_fmadd_ps(m[5], py, _mm256_fmadd_ps(m[8], pz, m[11])));
-        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n, more);
+        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n);
         if (with_normals) {
             __m256 nx, ny, nz;
             load_soa3(b->rest_nrm + 3 * r->v, &nx, &ny, &nz);
@@ -291,19 +369,19 @@ AVX2_INLINE void one_half(const skl_kernel_args *a, const half_ref *r, int more,
             }
             __m256 uy, uz;
             const __m256 ux = unit_or_zero8(c[0], c[1], c[2], &uy, &uz);
-            store_soa3(a->out_nrm + 3 * r->v, ux, uy, uz, r->n, more);
+            store_soa3(a->out_nrm + 3 * r->v, ux, uy, uz, r->n);
         }
     } else {
         __m256 q[8];
-        dq_blend8(a, r, q, neg);
+        dq_blend8(a, r, q, neg, nb);
         const __m256 inv2 = dq_inv2_8(q[0], q[1], q[2], q[3]);
         dq_point8(q, inv2, px, py, pz, &ox, &oy, &oz);
-        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n, more);
+        store_soa3(a->out_pos + 3 * r->v, ox, oy, oz, r->n);
         if (with_normals) {
             __m256 nx, ny, nz;
             load_soa3(b->rest_nrm + 3 * r->v, &nx, &ny, &nz);
             rotate8(q[0], q[1], q[2], q[3], inv2, &nx, &ny, &nz);
-            store_soa3(a->out_nrm + 3 * r->v, nx, ny, nz, r->n, more);
+            store_soa3(a->out_nrm + 3 * r->v, nx, ny, nz, r->n);
         }
     }
 }
@@ -314,8 +392,12 @@ AVX2_INLINE void run_blocks8(const skl_kernel_args *a, size_t c0, size_t c1, con
         uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
         /* DQS under Blender's rule (as kernels_avx512.c): where the rules may part, the blocks' lanes are signed by
          * masks, and a chunk without blocks runs the scalar kernel, which follows the rule itself */
-        const int blender = method == B_DQS && a->sign_suspect &&
-                            (a->sign_all || skl_sign_chunk_differs(b, a->dqs, a->sign_suspect, c));
+        /* A chunk with blocks takes the rule wherever two of its bones are marked (no exact test: the masks cost less,
+         * and where the rules agree they give the strongest rule's result, bitwise) */
+        const uint8_t *sus = a->sign_suspect;
+        const int blender = method == B_DQS && sus &&
+                            (a->sign_all || (blk != SKL_NO_BLOCK ? skl_sign_chunk_marked(b, sus, c)
+                                                                 : skl_sign_chunk_differs(b, a->dqs, sus, c)));
         if (blender && blk == SKL_NO_BLOCK) {
             skl_kernel_args t = *a;
             t.ordered = 1;
@@ -331,15 +413,25 @@ AVX2_INLINE void run_blocks8(const skl_kernel_args *a, size_t c0, size_t c1, con
         for (size_t g = 0; g < nv; g += SKL_BLOCK, blk++) {
             const skl_block *B = b->blocks + blk;
             uint16_t neg_[SKL_BLOCK * SKL_MAX_INFLUENCES];
-            if (blender)
-                skl_sign_block_masks(b, a->dqs, c, g, nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK, b->entries + B->first,
-                                     B->n, neg_);
+            __m256i nb_[2];
+            const uint16_t *neg = NULL;
+            const __m256i *nb = NULL;
+            if (blender) {
+                const size_t n = nv - g < SKL_BLOCK ? nv - g : SKL_BLOCK;
+                if (B->n <= 16 && b->ord_entry) {
+                    block_signs8(a, c, g, n, B, b->entries + B->first, nb_);
+                    nb = nb_;
+                } else {
+                    skl_sign_block_masks(b, a->dqs, c, g, n, b->entries + B->first, B->n, neg_);
+                    neg = neg_;
+                }
+            }
             for (unsigned h = 0; h < 2; h++) {
                 const size_t first = g + 8u * h;
                 if (first >= nv) break;
                 const half_ref r = {B, b->entries + B->first, b->entry_w + SKL_BLOCK * (size_t)B->first + 8u * h,
                                     v0 + first, nv - first < 8 ? nv - first : 8, h};
-                one_half(a, &r, first + 8 < nv, method, with_normals, blender ? neg_ : NULL);
+                one_half(a, &r, method, with_normals, neg, nb ? nb + h : NULL);
             }
         }
     }
@@ -479,7 +571,7 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
             const __m256 inv2 = dq_inv2_8(acc[0], acc[1], acc[2], acc[3]);
             __m256 ox, oy, oz;
             dq_point8(acc, inv2, px, py, pz, &ox, &oy, &oz);
-            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng, g + 8 < nv);
+            store_soa3(a->out_pos + 3 * v, ox, oy, oz, ng);
             if (with_normals) {
                 __m256 nx, ny, nz;
                 load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
@@ -501,7 +593,7 @@ AVX2_INLINE void dqs_scaled_chunks(const skl_kernel_args *a, size_t c0, size_t c
                 rotate8(acc[0], acc[1], acc[2], acc[3], inv2, &rx, &ry, &rz);
                 __m256 uny, unz;
                 const __m256 unx = unit_or_zero8(rx, ry, rz, &uny, &unz);
-                store_soa3(a->out_nrm + 3 * v, unx, uny, unz, ng, g + 8 < nv);
+                store_soa3(a->out_nrm + 3 * v, unx, uny, unz, ng);
             }
         }
     }

@@ -313,56 +313,92 @@ AVX512_INLINE void dq_normal(const __m512 q[4], __m512 inv2, const __m512 nn[3],
     o[2] = _mm512_fmadd_ps(inv2, _mm512_fmsub_ps(X, ty, _mm512_mul_ps(Y, tx)), nz);
 }
 
+/* 8 bytes at p and 8 at q, as 16. */
+AVX512_INLINE __m128i bytes16(const uint8_t *p, const uint8_t *q)
+{
+    return _mm_unpacklo_epi64(_mm_loadl_epi64((const __m128i *)(const void *)p),
+                              _mm_loadl_epi64((const __m128i *)(const void *)q));
+}
+
 /* Blender's sign rule for the n lanes of a block (vertices g.. of chunk c), 16 vertices at once: skl_sign_blender's
- * running sums, one a lane, with the same float operations in the same order (so the same choices), the caller's
- * order read from bind->order. Out: neg[u] bit l where entry u is negated for lane l. */
+ * running sums, one a lane, with the same float operations in the same order (so the same choices), each lane's r-th
+ * influence in the caller's order looked up in registers: its weight selected among the lane's slots (bind->order),
+ * its real part permuted from the block's entries (bind->ord_entry; blocks of up to 16 entries, else the scalar
+ * helper). Out: neg[u] bit l where entry u is negated for lane l. */
 AVX512_INLINE void block_signs(const skl_kernel_args *a, size_t c, size_t g, size_t n, const block_ref *r, uint16_t *neg)
 {
     const skl_bind *b = a->bind;
-    const size_t k = b->chunk_k[c], base = b->chunk_base[c], m = r->B->n;
-    const float *w = b->weights + base;
-    const uint16_t *bo = b->bones + base;
-    const uint8_t *ord = b->order + base;
-    for (size_t u = 0; u < m; u++) neg[u] = 0;
-    int32_t s0[16]; /* slot 0 of each lane */
-    for (size_t l = 0; l < 16; l++) s0[l] = (int32_t)skl_slot(g + (l < n ? l : 0), 0, k);
-    const __mmask16 valid = (__mmask16)(n >= 16 ? 0xFFFFu : (1u << n) - 1u);
-    /* the entries' bones, one a lane, for a lookup without branches (blocks of up to 16 entries; more: a search) */
-    int32_t eb[16];
-    for (size_t u = 0; u < 16; u++) eb[u] = u < m ? (int32_t)r->E[u].bone : -1;
-    const __m512i ebv = _mm512_loadu_si512((const void *)eb);
-    __m512 S[4];
-    _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++) S[e] = _mm512_setzero_ps();
-    for (size_t rr = 0; rr < k; rr++) {
-        int32_t slot[16], bone8[16];
-        for (size_t l = 0; l < 16; l++) {
-            slot[l] = s0[l] + 8 * (int32_t)ord[(size_t)s0[l] + 8 * rr];
-            bone8[l] = (int32_t)SKL_DQ_FLOATS * bo[slot[l]];
+    const size_t k = b->chunk_k[c], m = r->B->n;
+    if (m > 16 || !b->ord_entry) {
+        skl_sign_block_masks(b, a->dqs, c, g, n, r->E, m, neg);
+        return;
+    }
+    /* the entries' real parts, lane u = entry u: 16 rows of 4 floats (4 a register, no store to forward), transposed */
+    __m512 R4[4];
+    _Pragma("GCC unroll 4") for (int q = 0; q < 4; q++) {
+        const float *D[4];
+        _Pragma("GCC unroll 4") for (int i = 0; i < 4; i++) {
+            const size_t u = 4 * (size_t)q + (size_t)i;
+            D[i] = a->dqs + SKL_DQ_FLOATS * r->E[u < m ? u : 0].bone;
         }
-        const __m512i si = _mm512_loadu_si512((const void *)slot), bi = _mm512_loadu_si512((const void *)bone8);
-        const __m512 wt = _mm512_mask_i32gather_ps(_mm512_setzero_ps(), valid, si, w, 4);
-        __m512 D[4];
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
-            D[e] = _mm512_i32gather_ps(_mm512_add_epi32(bi, _mm512_set1_epi32(e)), a->dqs, 4);
-        const __m512 d = _mm512_add_ps(
-            _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(D[0], S[0]), _mm512_mul_ps(D[1], S[1])), _mm512_mul_ps(D[2], S[2])),
-            _mm512_mul_ps(D[3], S[3]));
-        const __mmask16 live = _mm512_cmp_ps_mask(wt, _mm512_setzero_ps(), _CMP_GT_OQ) & valid;
-        const __mmask16 flip = _mm512_cmp_ps_mask(d, _mm512_setzero_ps(), _CMP_LT_OQ) & live;
-        const __m512 ws = _mm512_mask_xor_ps(wt, flip, wt, _mm512_set1_ps(-0.0f));
-        _Pragma("GCC unroll 16") for (int e = 0; e < 4; e++)
-            S[e] = _mm512_mask_add_ps(S[e], live, S[e], _mm512_mul_ps(ws, D[e]));
-        for (unsigned f = flip; f; f &= f - 1) {
-            const unsigned l = (unsigned)__builtin_ctz(f);
-            const uint16_t bone = bo[slot[l]];
-            size_t u = 0;
-            if (m <= 16) {
-                u = (size_t)__builtin_ctz(_mm512_cmpeq_epi32_mask(ebv, _mm512_set1_epi32(bone)));
-            } else {
-                while (r->E[u].bone != bone) u++; /* present: the block's entries are its lanes' bones */
+        const __m256 lo = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(D[0])), _mm_load_ps(D[1]), 1);
+        const __m256 hi = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(D[2])), _mm_load_ps(D[3]), 1);
+        R4[q] = _mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1);
+    }
+    __m512 EC[4];
+    {
+        const __m512 r0 = R4[0], r1 = R4[1], r2 = R4[2], r3 = R4[3];
+        _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) {
+            int32_t i1[16], i2[16];
+            _Pragma("GCC unroll 16") for (int u = 0; u < 16; u++) {
+                i1[u] = 4 * (u & 7) + e;            /* entries 0-7 from r0:r1, 8-15 from r2:r3 */
+                i2[u] = u < 8 ? u : 16 + u;
             }
-            neg[u] = (uint16_t)(neg[u] | (1u << l));
+            const __m512 lo = _mm512_permutex2var_ps(r0, idx16(i1), r1), hi = _mm512_permutex2var_ps(r2, idx16(i1), r3);
+            EC[e] = _mm512_permutex2var_ps(lo, idx16(i2), hi);
         }
+    }
+    /* lanes 0-7 and 8-15 are two slot groups of the chunk: slot j of lane l at base[l / 8] + 8 j + l % 8 */
+    const size_t base0 = b->chunk_base[c] + skl_slot(g, 0, k), base1 = base0 + 8 * k;
+    const float *w0 = b->weights + base0, *w1 = b->weights + base1;
+    const __mmask16 valid = (__mmask16)(n >= 16 ? 0xFFFFu : (1u << n) - 1u);
+    const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);
+    const __m512i one = _mm512_set1_epi32(1);
+    __m512 W[SKL_MAX_INFLUENCES], S[4];
+    for (size_t j = 0; j < k; j++)
+        W[j] = _mm512_insertf32x8(_mm512_castps256_ps512(_mm256_load_ps(w0 + 8 * j)), _mm256_load_ps(w1 + 8 * j), 1);
+    __m512i nb = _mm512_setzero_si512(); /* bit u: entry u negated */
+    for (size_t rr = 0; rr < k; rr++) {
+        const __m512i jr = _mm512_cvtepu8_epi32(bytes16(b->order + base0 + 8 * rr, b->order + base1 + 8 * rr));
+        const __m512i er = _mm512_cvtepu8_epi32(bytes16(b->ord_entry + base0 + 8 * rr, b->ord_entry + base1 + 8 * rr));
+        __m512 wt = W[0];
+        __m512i jv = _mm512_setzero_si512();
+        for (size_t j = 1; j < k; j++) {
+            jv = _mm512_add_epi32(jv, one);
+            wt = _mm512_mask_mov_ps(wt, _mm512_cmpeq_epi32_mask(jr, jv), W[j]);
+        }
+        __m512 D[4];
+        _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) D[e] = _mm512_permutexvar_ps(er, EC[e]);
+        if (rr == 0) { /* the first influence meets a zero sum: never negated */
+            _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) S[e] = _mm512_mul_ps(wt, D[e]);
+            continue;
+        }
+        /* dot with the running sum: ((D0 s0 + D1 s1) + D2 s2) + D3 s3 */
+        const __m512 d01 = _mm512_add_ps(_mm512_mul_ps(D[0], S[0]), _mm512_mul_ps(D[1], S[1]));
+        const __m512 d = _mm512_add_ps(_mm512_add_ps(d01, _mm512_mul_ps(D[2], S[2])), _mm512_mul_ps(D[3], S[3]));
+        const __mmask16 live = _mm512_cmp_ps_mask(wt, zero, _CMP_GT_OQ) & valid;
+        const __mmask16 flip = _mm512_cmp_ps_mask(d, zero, _CMP_LT_OQ) & live;
+        nb = _mm512_mask_or_epi32(nb, flip, nb, _mm512_sllv_epi32(one, er));
+        if (rr + 1 == k) break;
+        /* a slot without weight adds ws D = +-0, which leaves a sum as it is (a sum that starts at +0 never becomes
+         * -0), as the scalar helper's skip does */
+        const __m512 ws = _mm512_mask_xor_ps(wt, flip, wt, sign);
+        _Pragma("GCC unroll 4") for (int e = 0; e < 4; e++) S[e] = _mm512_add_ps(S[e], _mm512_mul_ps(ws, D[e]));
+    }
+    __m512i bit = one;
+    for (size_t u = 0; u < m; u++) {
+        neg[u] = (uint16_t)_mm512_test_epi32_mask(nb, bit);
+        bit = _mm512_slli_epi32(bit, 1);
     }
 }
 
@@ -474,8 +510,12 @@ AVX512_INLINE void run_blocks(const skl_kernel_args *a, size_t c0, size_t c1, co
         uint32_t blk = b->chunk_block ? b->chunk_block[c] : SKL_NO_BLOCK;
         /* DQS under Blender's rule: a chunk where the rules may part signs its lanes by masks, or, without blocks,
          * runs the scalar kernel, which follows the rule itself */
-        const int blender = (method == M_DQS || (method == M_BLEND && b->blend_chunk[c] != 0)) && a->sign_suspect &&
-                            (a->sign_all || skl_sign_chunk_differs(b, a->dqs, a->sign_suspect, c));
+        /* a chunk with blocks takes the rule wherever two of its bones are marked (no exact test: the masks cost less,
+         * and where the rules agree they give the strongest rule's result, bitwise) */
+        const uint8_t *sus = a->sign_suspect;
+        const int blender = (method == M_DQS || (method == M_BLEND && b->blend_chunk[c] != 0)) && sus &&
+                            (a->sign_all || (blk != SKL_NO_BLOCK ? skl_sign_chunk_marked(b, sus, c)
+                                                                 : skl_sign_chunk_differs(b, a->dqs, sus, c)));
         if (blender && blk == SKL_NO_BLOCK) {
             skl_blend_args t = {*a, NULL, NULL};
             t.base.ordered = 1;

@@ -47,8 +47,7 @@ AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *ta
         const __m256 f = b->blend ? _mm256_loadu_ps(b->blend + v) : _mm256_set1_ps(b->blend_factor);
         const __m256 gf = _mm256_sub_ps(one, f);
         store_soa3(a->out_pos + 3 * v, _mm256_fmadd_ps(f, dx, _mm256_mul_ps(gf, lx)),
-                   _mm256_fmadd_ps(f, dy, _mm256_mul_ps(gf, ly)), _mm256_fmadd_ps(f, dz, _mm256_mul_ps(gf, lz)), ng,
-                   g + 8 < nv);
+                   _mm256_fmadd_ps(f, dy, _mm256_mul_ps(gf, ly)), _mm256_fmadd_ps(f, dz, _mm256_mul_ps(gf, lz)), ng);
         if (with_normals) {
             __m256 nx, ny, nz;
             load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
@@ -81,7 +80,7 @@ AVX2_INLINE void blend_mixed(const skl_kernel_args *a, size_t c, const float *ta
             const __m256 ox = unit_or_zero8(_mm256_fmadd_ps(f, nx, _mm256_mul_ps(gf, lnx)),
                                             _mm256_fmadd_ps(f, ny, _mm256_mul_ps(gf, lny)),
                                             _mm256_fmadd_ps(f, nz, _mm256_mul_ps(gf, lnz)), &oy, &oz);
-            store_soa3(a->out_nrm + 3 * v, ox, oy, oz, ng, g + 8 < nv);
+            store_soa3(a->out_nrm + 3 * v, ox, oy, oz, ng);
         }
     }
 }

@@ -42,13 +42,12 @@ AVX2_INLINE void cor_chunks(const skl_kernel_args *a, size_t c0, size_t c1, cons
             const __m256 ox = _mm256_fmadd_ps(R0[4], cx, _mm256_fmadd_ps(R0[7], cy, _mm256_fmadd_ps(R1[2], cz, R1[5])));
             const __m256 oy = _mm256_fmadd_ps(R0[5], cx, _mm256_fmadd_ps(R1[0], cy, _mm256_fmadd_ps(R1[3], cz, R1[6])));
             const __m256 oz = _mm256_fmadd_ps(R0[6], cx, _mm256_fmadd_ps(R1[1], cy, _mm256_fmadd_ps(R1[4], cz, R1[7])));
-            store_soa3(a->out_pos + 3 * v, _mm256_add_ps(x, ox), _mm256_add_ps(y, oy), _mm256_add_ps(z, oz), ng,
-                       g + 8 < nv);
+            store_soa3(a->out_pos + 3 * v, _mm256_add_ps(x, ox), _mm256_add_ps(y, oy), _mm256_add_ps(z, oz), ng);
             if (with_normals) {
                 __m256 nx, ny, nz;
                 load_soa3(b->rest_nrm + 3 * v, &nx, &ny, &nz);
                 rotate8(W, X, Y, Z, inv2, &nx, &ny, &nz);
-                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng, g + 8 < nv);
+                store_soa3(a->out_nrm + 3 * v, nx, ny, nz, ng);
             }
         }
     }

@@ -1209,6 +1209,132 @@ static void test_dq_sign_rules(void)
     mesh_free(&m);
 }
 
+/* Blender's sign rule on the shared-bone blocks, whose SIMD kernels follow each lane's own caller order with
+ * in-register lookups (up to 16 entries a block) or the scalar helper (more): chunks whose 16-vertex blocks draw on
+ * 4, 12 or 24 bones (so blocks of at most 8, of 9-16 and of over 16 entries), 1 to 8 influences a vertex in random
+ * orders with an occasional duplicate, wide rotations (so the rules part on many vertices). At every level, on 1 and
+ * 2 threads: bitwise the same on both, within 1e-5 of the double-precision reference of Blender's rule, and, on every
+ * vertex whose bones all lie clearly on one side of each other (where the rules must agree), bitwise the strongest
+ * rule's result. */
+static void test_dq_sign_rule_blocks(void)
+{
+    const size_t n_chunks = 24, n = 64 * n_chunks - 5, nb = 40;
+    mesh m;
+    mesh_alloc(&m, n, 9 * n, nb);
+    size_t k = 0;
+    uint32_t pool[24];
+    for (size_t v = 0; v < n; v++) {
+        const size_t type = (v / 64) % 3, pool_n = type == 0 ? 4 : type == 1 ? 12 : 24;
+        if (v % 16 == 0) /* a new block: its bones */
+            for (size_t i = 0; i < pool_n; i++) {
+                uint32_t bo;
+                int again;
+                do {
+                    bo = rnd() % (uint32_t)nb;
+                    again = 0;
+                    for (size_t q = 0; q < i; q++) again |= pool[q] == bo;
+                } while (again);
+                pool[i] = bo;
+            }
+        for (int e = 0; e < 3; e++) m.pos[3 * v + (size_t)e] = rndf(-1, 1), m.nrm[3 * v + (size_t)e] = rndf(-1, 1);
+        m.off[v] = (uint32_t)k;
+        const size_t max_k = type == 0 ? 3 : type == 1 ? 5 : 8;
+        const size_t cnt = 1 + rnd() % (uint32_t)max_k;
+        uint32_t pick[8];
+        for (size_t i = 0; i < cnt; i++) { /* distinct bones of the pool, in a random order */
+            int again;
+            do {
+                pick[i] = pool[rnd() % (uint32_t)pool_n];
+                again = 0;
+                for (size_t q = 0; q < i; q++) again |= pick[q] == pick[i];
+            } while (again);
+            m.bone[k] = pick[i];
+            m.w[k++] = rndf(0.05f, 1);
+        }
+        if (v % 7 == 3) { /* a duplicate: summed into its first entry */
+            m.bone[k] = pick[rnd() % (uint32_t)cnt];
+            m.w[k++] = rndf(0.05f, 0.5f);
+        }
+    }
+    m.off[n] = (uint32_t)k;
+    float M[40 * 12];
+    random_rigid(M, nb, 3.1f);
+    ref_bone rb[40];
+    float ident[12];
+    mat_identity(ident);
+    for (size_t i = 0; i < nb; i++) ref_bone_of(rb + i, M + 12 * i, ident);
+    /* per vertex: Blender's rule's reference, and whether its bones are pairwise clearly on one side (then both rules
+     * sign them alike, up to one sign for the vertex) */
+    double *ref = malloc(3 * n * sizeof(double));
+    uint8_t *agree = malloc(n);
+    size_t parting = 0, agreeing = 0;
+    for (size_t v = 0; v < n; v++) {
+        uint32_t bi[16];
+        float w[16];
+        double margin, strongest[3];
+        const int cnt = merged_influences(&m, v, bi, w);
+        ref_dqs_vertex_rule(ref + 3 * v, rb, bi, w, cnt, m.pos + 3 * v, REF_BLENDER, &margin);
+        ref_dqs_vertex_rule(strongest, rb, bi, w, cnt, m.pos + 3 * v, REF_STRONGEST, NULL);
+        if (margin < 1e-3) ref[3 * v] = NAN; /* a decision near 0: either sign may be Blender's, in float */
+        int ok = 1, t[16] = {1};
+        const double *q0 = rb[bi[0]].q;
+        for (int i = 1; i < cnt; i++) {
+            const double *qi = rb[bi[i]].q, d = qi[0] * q0[0] + qi[1] * q0[1] + qi[2] * q0[2] + qi[3] * q0[3];
+            if (fabs(d) < 1e-2) ok = 0;
+            t[i] = d < 0 ? -1 : 1;
+        }
+        for (int i = 1; i < cnt; i++)
+            for (int j = 0; j < i; j++) {
+                const double *qi = rb[bi[i]].q, *qj = rb[bi[j]].q;
+                if (!(t[i] * t[j] * (qi[0] * qj[0] + qi[1] * qj[1] + qi[2] * qj[2] + qi[3] * qj[3]) > 1e-2)) ok = 0;
+            }
+        agree[v] = (uint8_t)ok;
+        agreeing += (size_t)ok;
+        for (int q = 0; q < 3; q++)
+            if (fabs(ref[3 * v + (size_t)q] - strongest[q]) > 0.05) {
+                parting++;
+                break;
+            }
+    }
+    CHECK(parting > n / 10); /* the rules really part here */
+    CHECK(agreeing > n / 4);
+    const skl_bind_options so = strongest_options();
+    skl_bind *bb = bind_mesh(&m, NULL), *bs = bind_mesh(&m, &so);
+    const uint32_t flags[3] = {0, SKL_CONTEXT_FORCE_AVX2, SKL_CONTEXT_FORCE_SCALAR};
+    float *p1 = alloc_out(n), *n1 = alloc_out(n), *p2 = alloc_out(n), *n2 = alloc_out(n), *ps = alloc_out(n),
+          *ns = alloc_out(n);
+    for (int lv = 0; lv < 3; lv++) {
+        skl_context *c1 = new_ctx(1, flags[lv]), *c2 = new_ctx(2, flags[lv]);
+        for (int with_normals = 0; with_normals < 2; with_normals++) {
+            float *o1 = with_normals ? n1 : NULL, *o2 = with_normals ? n2 : NULL, *os = with_normals ? ns : NULL;
+            CHECK_RC(skl_deform(c1, bb, SKL_METHOD_DQS, M, nb, p1, o1, n), SKL_OK);
+            CHECK_RC(skl_deform(c2, bb, SKL_METHOD_DQS, M, nb, p2, o2, n), SKL_OK);
+            CHECK_RC(skl_deform(c2, bs, SKL_METHOD_DQS, M, nb, ps, os, n), SKL_OK);
+            CHECK(memcmp(p1, p2, 3 * n * sizeof(float)) == 0);
+            CHECK(!with_normals || memcmp(n1, n2, 3 * n * sizeof(float)) == 0);
+            double e = 0;
+            size_t unequal = 0;
+            for (size_t v = 0; v < n; v++) {
+                for (size_t q = 0; q < 3 && !isnan(ref[3 * v]); q++)
+                    e = fmax(e, fabs((double)p1[3 * v + q] - ref[3 * v + q]));
+                if (agree[v] && (memcmp(p1 + 3 * v, ps + 3 * v, 3 * sizeof(float)) != 0 ||
+                                 (with_normals && memcmp(n1 + 3 * v, ns + 3 * v, 3 * sizeof(float)) != 0)))
+                    unequal++;
+            }
+            if (e >= 1e-5 || unequal) fprintf(stderr, "  level %d: %.3g from the reference, %zu agreeing vertices "
+                                                      "not bitwise the strongest rule's\n", lv, e, unequal);
+            CHECK(e < 1e-5);
+            CHECK(unequal == 0);
+        }
+        skl_context_destroy(c1);
+        skl_context_destroy(c2);
+    }
+    free(p1), free(n1), free(p2), free(n2), free(ps), free(ns), free(ref), free(agree);
+    skl_bind_destroy(bb);
+    skl_bind_destroy(bs);
+    mesh_free(&m);
+}
+
 /* A single scaled bone with weight 1: DQS must reproduce M exactly (R SC = M), normals by M's inverse transpose. */
 static void test_dqs_single_scaled_bone_is_exact(void)
 {
@@ -1695,6 +1821,7 @@ int main(int argc, char **argv)
     RUN(test_dqs_scaled_matches_reference);
     RUN(test_dqs_single_scaled_bone_is_exact);
     RUN(test_dq_sign_rules);
+    RUN(test_dq_sign_rule_blocks);
     RUN(test_result_codes);
     RUN(test_hostile_bind_inputs);
     RUN(test_truncated_prefix_binds);
