@@ -652,8 +652,9 @@ static void write_md(const char *path, const options *o, const mesh_info *meshes
                         w->median_ms / ws->median_ms);
             }
         fprintf(f, "\nWide poses: each bone's rotation applied twice (up to 180 degrees), so that many vertices' bones "
-                   "lie more than 180 degrees apart; there Blender's rule runs the scalar kernel on the chunks where "
-                   "the rules can part.\n");
+                   "lie more than 180 degrees apart; there the block kernels follow Blender's rule lane by lane on "
+                   "every chunk holding two bones of a pair that may part (chunks without blocks: the scalar "
+                   "kernel).\n");
         if (o->threads[0] == 1) {
             fprintf(f, "\n1 thread by the CPU time of the calling thread, which does all of the work there (time the "
                        "machine gave to other processes is not counted): medians, ms.\n\n| outputs | kernels | LBS | "

@@ -211,10 +211,11 @@ SKL_API size_t skl_bind_influence_count(const skl_bind *bind);
 /* 1 if the bind holds rest normals, else 0. */
 SKL_API uint32_t skl_bind_has_normals(const skl_bind *bind);
 /* The bytes one LBS or DQS deform on the default kernels reads from the bind (its kernel layout): what a streaming
- * reference should copy. On a CPU with AVX-512 (unless SKINLAB_SIMD=avx2 or =scalar when the bind was made) the bind
- * also holds shared-bone blocks, read in place of the slot layout of the chunks they cover. Not counted: the bind's
- * second index array and pair table, the rest matrices, BLEND's per-vertex factors and COR's centres (4 and 12 bytes
- * a vertex when present). */
+ * reference should copy. Where the SIMD kernels run (x86-64 with AVX2, arm64; unless SKINLAB_SIMD=scalar when the bind
+ * was made) the bind also holds shared-bone blocks, read in place of the slot layout of the chunks they cover. Not
+ * counted: the bind's second index array and pair table, the caller's order of each vertex's influences (Blender's
+ * DQS sign rule; read only where the sign rules may part), the rest matrices, BLEND's per-vertex factors and COR's
+ * centres (4 and 12 bytes a vertex when present). */
 SKL_API size_t skl_bind_memory_bytes(const skl_bind *bind);
 
 /* Deforms the bound mesh by one pose.

@@ -358,8 +358,9 @@ AVX512_INLINE void block_signs(const skl_kernel_args *a, size_t c, size_t g, siz
             EC[e] = _mm512_permutex2var_ps(lo, idx16(i2), hi);
         }
     }
-    /* lanes 0-7 and 8-15 are two slot groups of the chunk: slot j of lane l at base[l / 8] + 8 j + l % 8 */
-    const size_t base0 = b->chunk_base[c] + skl_slot(g, 0, k), base1 = base0 + 8 * k;
+    /* lanes 0-7 and 8-15 are two slot groups of the chunk: slot j of lane l at base[l / 8] + 8 j + l % 8 (a block of
+     * up to 8 lanes, the chunk's last, has one group: lanes 8-15 read it again, and are masked off) */
+    const size_t base0 = b->chunk_base[c] + skl_slot(g, 0, k), base1 = n > 8 ? base0 + 8 * k : base0;
     const float *w0 = b->weights + base0, *w1 = b->weights + base1;
     const __mmask16 valid = (__mmask16)(n >= 16 ? 0xFFFFu : (1u << n) - 1u);
     const __m512 zero = _mm512_setzero_ps(), sign = _mm512_set1_ps(-0.0f);

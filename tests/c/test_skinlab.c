@@ -1218,7 +1218,7 @@ static void test_dq_sign_rules(void)
  * rule's result. */
 static void test_dq_sign_rule_blocks(void)
 {
-    const size_t n_chunks = 24, n = 64 * n_chunks - 5, nb = 40;
+    const size_t n_chunks = 24, n = 64 * n_chunks - 10, nb = 40; /* the last block: 6 vertices */
     mesh m;
     mesh_alloc(&m, n, 9 * n, nb);
     size_t k = 0;
