@@ -99,8 +99,9 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
     b->entry_w = skl_aligned_alloc((n_entries ? n_entries : 1) * SKL_BLOCK * sizeof(float));
     /* Blender's sign rule on x86-64 (the AVX2 and AVX-512 kernels): each vertex's influences in the caller's order as
      * entries of its block */
-    if (b->order && SKL_X86_64) b->ord_entry = calloc(b->n_slots ? b->n_slots : 1, 1);
-    if (!b->blocks || !b->entries || !b->entry_w || (b->order && !b->ord_entry)) goto oom;
+    const int want_ord = b->order != NULL && SKL_X86_64;
+    if (want_ord) b->ord_entry = calloc(b->n_slots ? b->n_slots : 1, 1);
+    if (!b->blocks || !b->entries || !b->entry_w || (want_ord && !b->ord_entry)) goto oom;
     b->n_blocks = n_blocks;
     b->n_entries = n_entries;
 

@@ -1215,7 +1215,14 @@ static void test_dq_sign_rules(void)
  * orders with an occasional duplicate, wide rotations (so the rules part on many vertices). At every level, on 1 and
  * 2 threads: bitwise the same on both, within 1e-5 of the double-precision reference of Blender's rule, and, on every
  * vertex whose bones all lie clearly on one side of each other (where the rules must agree), bitwise the strongest
- * rule's result. */
+ * rule's result (on NEON, whose blocks know only the strongest rule, within 1e-5 of it). */
+static double max_abs_diff3(const float *a, const float *b)
+{
+    double d = 0;
+    for (int q = 0; q < 3; q++) d = fmax(d, fabs((double)a[q] - b[q]));
+    return d;
+}
+
 static void test_dq_sign_rule_blocks(void)
 {
     const size_t n_chunks = 24, n = 64 * n_chunks - 10, nb = 40; /* the last block: 6 vertices */
@@ -1305,6 +1312,9 @@ static void test_dq_sign_rule_blocks(void)
           *ns = alloc_out(n);
     for (int lv = 0; lv < 3; lv++) {
         skl_context *c1 = new_ctx(1, flags[lv]), *c2 = new_ctx(2, flags[lv]);
+        /* NEON's block kernels sign by the strongest rule only: a chunk where the rules may part runs the scalar
+         * kernel, which sums in another order, so there "the strongest rule's result" holds within rounding */
+        const int bitwise = skl_context_simd(c1) != SKL_SIMD_NEON;
         for (int with_normals = 0; with_normals < 2; with_normals++) {
             float *o1 = with_normals ? n1 : NULL, *o2 = with_normals ? n2 : NULL, *os = with_normals ? ns : NULL;
             CHECK_RC(skl_deform(c1, bb, SKL_METHOD_DQS, M, nb, p1, o1, n), SKL_OK);
@@ -1317,12 +1327,16 @@ static void test_dq_sign_rule_blocks(void)
             for (size_t v = 0; v < n; v++) {
                 for (size_t q = 0; q < 3 && !isnan(ref[3 * v]); q++)
                     e = fmax(e, fabs((double)p1[3 * v + q] - ref[3 * v + q]));
-                if (agree[v] && (memcmp(p1 + 3 * v, ps + 3 * v, 3 * sizeof(float)) != 0 ||
-                                 (with_normals && memcmp(n1 + 3 * v, ns + 3 * v, 3 * sizeof(float)) != 0)))
+                if (!agree[v]) continue;
+                if (bitwise ? memcmp(p1 + 3 * v, ps + 3 * v, 3 * sizeof(float)) != 0 ||
+                                  (with_normals && memcmp(n1 + 3 * v, ns + 3 * v, 3 * sizeof(float)) != 0)
+                            : max_abs_diff3(p1 + 3 * v, ps + 3 * v) > 1e-5 ||
+                                  (with_normals && max_abs_diff3(n1 + 3 * v, ns + 3 * v) > 1e-5))
                     unequal++;
             }
             if (e >= 1e-5 || unequal) fprintf(stderr, "  level %d: %.3g from the reference, %zu agreeing vertices "
-                                                      "not bitwise the strongest rule's\n", lv, e, unequal);
+                                                      "not the strongest rule's (%s)\n", lv, e, unequal,
+                                                      bitwise ? "bitwise" : "within 1e-5");
             CHECK(e < 1e-5);
             CHECK(unequal == 0);
         }
