@@ -587,6 +587,7 @@ SKL_API int32_t skl_bind_set_order(skl_bind *bind, size_t n, const uint32_t *ver
         uint8_t *ord = bind->order + bind->chunk_base[c];
         for (size_t r = 0; r < k; r++) ord[skl_slot(i, r, k)] = (uint8_t)r;
         for (size_t s = 0; s < kept; s++) ord[skl_slot(i, rank[s], k)] = (uint8_t)s;
+        skl_blocks_order_vertex(bind, v); /* the block kernels' copy of the order */
         if (bind->order_known && !bind->order_known[v]) {
             bind->order_known[v] = 1;
             bind->n_unknown--;

@@ -66,6 +66,24 @@ static size_t block_union(const skl_bind *b, size_t c, size_t g, size_t n, uint1
     return m;
 }
 
+void skl_blocks_order_vertex(skl_bind *b, size_t v)
+{
+    const size_t c = v / SKL_CHUNK, i = v % SKL_CHUNK;
+    if (!b->ord_entry || b->chunk_block[c] == SKL_NO_BLOCK) return;
+    const skl_block *B = b->blocks + b->chunk_block[c] + i / SKL_BLOCK;
+    const skl_block_entry *E = b->entries + B->first;
+    const size_t k = b->chunk_k[c], base = b->chunk_base[c];
+    const float *w = b->weights + base;
+    const uint16_t *bo = b->bones + base;
+    for (size_t r = 0; r < k; r++) {
+        const size_t s = skl_slot(i, b->order[base + skl_slot(i, r, k)], k);
+        uint8_t e = 0; /* padding slots (no weight) take entry 0; so does every slot of a block of over 255 entries */
+        if (w[s] > 0.0f && B->n <= 255)
+            while (E[e].bone != bo[s]) e++; /* present: the block's entries are its lanes' bones */
+        b->ord_entry[base + skl_slot(i, r, k)] = e;
+    }
+}
+
 int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_bytes)
 {
     *slot_bytes_saved = 0;
@@ -145,15 +163,9 @@ int32_t skl_blocks_build(skl_bind *b, size_t *slot_bytes_saved, size_t *block_by
                     if (uniform) E[e].pair = pr[s];
                     if (j == 0) E[e].strong = (uint16_t)(E[e].strong | (1u << l));
                 }
-                if (b->ord_entry) /* padding slots (no weight) keep entry 0; so does a block of over 255 entries */
-                    for (size_t r = 0; r < k; r++) {
-                        const size_t s = skl_slot(i, b->order[b->chunk_base[c] + skl_slot(i, r, k)], k);
-                        if (!(w[s] > 0.0f) || m > 255) continue;
-                        size_t e = 0;
-                        while (list[e] != bo[s]) e++;
-                        b->ord_entry[b->chunk_base[c] + skl_slot(i, r, k)] = (uint8_t)e;
-                    }
             }
+            if (b->ord_entry)
+                for (size_t i = g; i < g + n; i++) skl_blocks_order_vertex(b, c * SKL_CHUNK + i);
             ent += m;
         }
     }

@@ -218,6 +218,8 @@ void skl_dqs_scaled_n_avx2(const skl_kernel_args *a, size_t c0, size_t c1);
  * unless SKINLAB_SIMD=scalar; returns the bytes a deform reads from them in place of the slots they stand for. */
 int32_t skl_blocks_build(struct skl_bind *b, size_t *slot_bytes_saved, size_t *block_bytes);
 void skl_blocks_free(struct skl_bind *b);
+/* bind->ord_entry of vertex v from bind->order (at bind time, and again when skl_bind_set_order changes an order). */
+void skl_blocks_order_vertex(struct skl_bind *b, size_t v);
 
 /* kernels_avx512.c (called when the CPU has AVX-512F/DQ/VL/BW; chunks without blocks go to the AVX2 kernels) */
 void skl_lbs_avx512(const skl_kernel_args *a, size_t c0, size_t c1);

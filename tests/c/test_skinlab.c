@@ -1307,6 +1307,31 @@ static void test_dq_sign_rule_blocks(void)
     CHECK(agreeing > n / 4);
     const skl_bind_options so = strongest_options();
     skl_bind *bb = bind_mesh(&m, NULL), *bs = bind_mesh(&m, &so);
+    /* a lazy bind (SKL_DQ_SIGN_BLENDER_LAZY) from each vertex's influences in bone order, as a bulk read of the
+     * vertex groups gives them, then given every vertex's own order: the block kernels' copy of the order must follow
+     * (Blender's rule within 1e-5 as above) */
+    mesh ml = m;
+    ml.bone = malloc(m.off[n] * sizeof(uint32_t));
+    ml.w = malloc(m.off[n] * sizeof(float));
+    memcpy(ml.bone, m.bone, m.off[n] * sizeof(uint32_t));
+    memcpy(ml.w, m.w, m.off[n] * sizeof(float));
+    for (size_t v = 0; v < n; v++)
+        for (uint32_t e = m.off[v] + 1; e < m.off[v + 1]; e++)
+            for (uint32_t f = e; f > m.off[v] && ml.bone[f - 1] > ml.bone[f]; f--) {
+                const uint32_t tb = ml.bone[f];
+                const float tw = ml.w[f];
+                ml.bone[f] = ml.bone[f - 1], ml.w[f] = ml.w[f - 1];
+                ml.bone[f - 1] = tb, ml.w[f - 1] = tw;
+            }
+    skl_bind_options lo;
+    memset(&lo, 0, sizeof lo);
+    lo.layout = SKL_BIND_OPTIONS_LAYOUT_2;
+    lo.dq_sign = SKL_DQ_SIGN_BLENDER_LAZY;
+    skl_bind *bl = bind_mesh(&ml, &lo);
+    uint32_t *all = malloc(n * sizeof(uint32_t));
+    for (size_t v = 0; v < n; v++) all[v] = (uint32_t)v;
+    CHECK_RC(skl_bind_set_order(bl, n, all, m.off, m.bone), SKL_OK);
+    free(all);
     const uint32_t flags[3] = {0, SKL_CONTEXT_FORCE_AVX2, SKL_CONTEXT_FORCE_SCALAR};
     float *p1 = alloc_out(n), *n1 = alloc_out(n), *p2 = alloc_out(n), *n2 = alloc_out(n), *ps = alloc_out(n),
           *ns = alloc_out(n);
@@ -1339,6 +1364,13 @@ static void test_dq_sign_rule_blocks(void)
                                                       bitwise ? "bitwise" : "within 1e-5");
             CHECK(e < 1e-5);
             CHECK(unequal == 0);
+            CHECK_RC(skl_deform(c2, bl, SKL_METHOD_DQS, M, nb, p2, NULL, n), SKL_OK);
+            double el = 0;
+            for (size_t v = 0; v < n; v++)
+                for (size_t q = 0; q < 3 && !isnan(ref[3 * v]); q++)
+                    el = fmax(el, fabs((double)p2[3 * v + q] - ref[3 * v + q]));
+            if (el >= 1e-5) fprintf(stderr, "  level %d, lazy bind given every order: %.3g from the reference\n", lv, el);
+            CHECK(el < 1e-5);
         }
         skl_context_destroy(c1);
         skl_context_destroy(c2);
@@ -1346,6 +1378,9 @@ static void test_dq_sign_rule_blocks(void)
     free(p1), free(n1), free(p2), free(n2), free(ps), free(ns), free(ref), free(agree);
     skl_bind_destroy(bb);
     skl_bind_destroy(bs);
+    skl_bind_destroy(bl);
+    free(ml.bone);
+    free(ml.w);
     mesh_free(&m);
 }
 
