@@ -479,7 +479,9 @@ typedef struct order_skin {
     float *m;
 } order_skin;
 
-static void order_skin_make(order_skin *s, size_t n, size_t nb)
+/* local: each vertex's bones among 6 that its neighbours share (so the bind lays it out in shared-bone blocks,
+ * whose SIMD kernels keep their own copy of each vertex's order); else any of the nb bones. */
+static void order_skin_make(order_skin *s, size_t n, size_t nb, int local)
 {
     s->n = n;
     s->nb = nb;
@@ -498,7 +500,7 @@ static void order_skin_make(order_skin *s, size_t n, size_t nb)
             uint32_t b;
             int again;
             do { /* distinct bones a vertex (a group is a bone) */
-                b = rnd() % (uint32_t)nb;
+                b = local ? (uint32_t)((v / 16 + rnd() % 6u) % nb) : rnd() % (uint32_t)nb;
                 again = 0;
                 for (size_t x = first; x < k; x++) again |= s->ord_bone[x] == b;
             } while (again);
@@ -586,12 +588,12 @@ static int32_t give_order(skl_bind *b, const order_skin *s, const uint32_t *vs, 
 /* A lazy bind from the influences in bone order: where the pose leaves the order no say, every method's deform is
  * bitwise the one of a bind given each vertex's own order; where it has one, the deform refuses (nothing written),
  * skl_bind_order_needed names the vertices, and once they got their order the deform is again bitwise the same. */
-static void test_lazy_order_bitwise(void)
+static void lazy_order_bitwise(int local)
 {
     skl_context *ctx = new_ctx(2, 0);
     if (!ctx) return;
     order_skin s;
-    order_skin_make(&s, 3000, 24);
+    order_skin_make(&s, 3000, 24, local);
     skl_bind *want = order_bind(&s, 0, 0.4f), *lazy = order_bind(&s, 1, 0.4f);
     uint32_t *tri = malloc(3 * 900 * sizeof(uint32_t));
     for (size_t t = 0; t < 3 * 900; t++) tri[t] = (uint32_t)t;
@@ -640,6 +642,9 @@ static void test_lazy_order_bitwise(void)
     skl_context_destroy(ctx);
 }
 
+static void test_lazy_order_bitwise(void) { lazy_order_bitwise(0); }
+static void test_lazy_order_bitwise_blocks(void) { lazy_order_bitwise(1); }
+
 /* A batch item of a lazy bind that needs an order fails alone with SKL_ERR_ORDER_NEEDED; bad calls of the order
  * functions are refused and change nothing. */
 static void test_lazy_order_errors(void)
@@ -647,7 +652,7 @@ static void test_lazy_order_errors(void)
     skl_context *ctx = new_ctx(2, 0);
     if (!ctx) return;
     order_skin s;
-    order_skin_make(&s, 700, 12);
+    order_skin_make(&s, 700, 12, 0);
     skl_bind *lazy = order_bind(&s, 1, 0.0f), *plain = order_bind(&s, 0, 0.0f);
     order_pose(&s, 3.1f);
     uint32_t *need = malloc(s.n * sizeof(uint32_t));
@@ -759,6 +764,7 @@ int main(int argc, char **argv)
     RUN(test_sparsify_weights);
     RUN(test_sparsify_tiles);
     RUN(test_lazy_order_bitwise);
+    RUN(test_lazy_order_bitwise_blocks);
     RUN(test_lazy_order_errors);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed ? 1 : 0;
