@@ -33,7 +33,7 @@ PACKAGES_dist="gcc-aarch64-linux-gnu libc6-dev-arm64-cross gcc-mingw-w64-x86-64-
 # Sanitizer and libFuzzer builds, valgrind, the emulators the cross tests run under, ffprobe (the turntable test's
 # video check), debootstrap (the Blender chroots), and the test runners' unshare, flock, timeout, awk, ps.
 PACKAGES_test="clang libclang-rt-14-dev llvm valgrind qemu-user wine wine64 ffmpeg debootstrap ca-certificates
-               util-linux coreutils procps gawk"
+               util-linux coreutils procps gawk xvfb xauth"
 
 packages_for() {
   case "$1" in

@@ -70,6 +70,11 @@ def register():
             except Exception:
                 pass
         raise
+    from .skin import driver
+    try:
+        driver.enabled()  # skinned objects already there are taken on at once
+    except Exception as ex:  # never fail the enabling for it: the next update takes them on
+        print("Skinlab: after enabling:", ex)
 
 
 def unregister():
@@ -85,7 +90,8 @@ def unregister():
 
 # The setups Skinlab claims to skin as Blender does (words the soak tester, tests/soak/, holds it to); a setup not
 # named here is refused with a message.
-SUPPORTS = frozenset(("deformers_before", "armature_options"))
+SUPPORTS = frozenset(("shape_keys", "library_override", "linked_duplicates", "dqs_blender_sign", "deformers_before",
+                      "armature_options"))
 
 # The scripting API. Imported last so that a plain `import skinlab` outside Blender fails only here.
 from .api import SkinlabError, add, add_many, remove, rebind, deform, status, frame_stats  # noqa: E402,F401

@@ -28,15 +28,22 @@ def _method(method):
     return method
 
 
-def add(obj, method='DQS', armature=None, prefetch=True):
+def add(obj, method='DQS', armature=None, prefetch=True, dq_sign=None):
     """Skin obj with Skinlab (adding or updating its modifier) and return the "Skinlab" modifier.
 
     armature: the armature object; by default the object of obj's Armature modifier, or its armature parent. That
     Armature modifier is turned off while Skinlab stands in for it, and turned back on by remove().
     prefetch: for LBS, read the vertex groups in bulk (skin/groups.py) rather than vertex by vertex (DQS, BLEND and
-    COR read them vertex by vertex: Blender's sign rule needs each vertex's own order of its groups)."""
+    COR read them vertex by vertex: Blender's sign rule needs each vertex's own order of its groups).
+    dq_sign: DQS's sign rule, 'BLENDER' (as Preserve Volume, the default) or 'STRONGEST' (order-independent);
+    None keeps obj.skinlab.dq_sign."""
     obj = _mesh_object(obj)
+    _fresh(obj)  # first: _check_add leaves the stack's plan on the skin
     plan = _check_add(obj, _method(method), armature)
+    if dq_sign is not None:
+        if dq_sign not in native.DQ_SIGNS:
+            raise SkinlabError("unknown sign rule %r: use 'BLENDER' or 'STRONGEST'" % (dq_sign,))
+        obj.skinlab.dq_sign = dq_sign
     if prefetch and plan[0] == 'LBS':
         _prefetch([(obj, plan[1])])
     try:
@@ -47,6 +54,13 @@ def add(obj, method='DQS', armature=None, prefetch=True):
         groups.clear()  # what the bind did not take must not serve a later one
     driver.update(obj, depsgraph, force=True)
     return mod
+
+
+def _fresh(obj):
+    """A first Add reads everything afresh: what a failed Add read stays behind (no handler watches an object
+    without Skinlab's modifier), and the user may have mended it since."""
+    if output.find_modifier(obj) is None:
+        skins.drop(obj)
 
 
 def _prefetch(pairs):
@@ -65,6 +79,10 @@ def _prefetch(pairs):
 
 def _check_add(obj, method, armature):
     """(method, armature, its Armature modifier) for add(), or SkinlabError saying why obj cannot be added."""
+    if obj.library is not None:
+        raise SkinlabError("'%s' is linked from the library '%s' and cannot be changed in this file: make a library "
+                           "override of it first (Object > Library Override > Make), then add Skinlab to the "
+                           "override" % (obj.name, obj.library.filepath))
     if obj.mode == 'EDIT':
         raise SkinlabError("'%s' is in Edit Mode: leave it first" % obj.name)
     if armature is not None:
@@ -77,7 +95,6 @@ def _check_add(obj, method, armature):
     if arm_mod is None and obj.skinlab.saved_object == arm:
         arm_mod = output.stood_in_modifier(obj)  # already standing in, its armature detached
     stack_plan = stack.plan(obj, arm, output.find_modifier(obj), arm_mod)  # raises for what Skinlab cannot do
-    skins.check_shared_mesh(obj, arm, method)
     skins.get(obj).plan = stack_plan
     return method, arm, arm_mod
 
@@ -87,7 +104,7 @@ def _trial(obj, plan, depsgraph):
     object stays as it was."""
     method, arm, _ = plan
     skin = skins.get(obj)
-    skin.result(obj, method, skin.pose(obj, arm, depsgraph))
+    skin.result(obj, method, skin.pose(obj, arm, depsgraph), depsgraph)
 
 
 def _commit(obj, plan):
@@ -96,15 +113,24 @@ def _commit(obj, plan):
     settings = obj.skinlab
     settings.armature = arm
     settings.method = method
-    if output.find_modifier(obj) is None:
+    if output.needs_helper(obj):
+        # The mesh is linked (a library override): the result goes to a local helper object's mesh.
+        output.ensure_helper(obj, skins.get(obj).inputs.rest)
+    elif output.find_modifier(obj) is None:
         # Start from the rest, so that the attribute never reads as zeros (Blender 3.4 shows a missing one so).
         output.write_positions(obj.data, skins.get(obj).inputs.rest)
     prefs = props.preferences()
+    new = output.find_modifier(obj) is None
     output.stand_in(obj, arm_mod, detach=prefs.detach_armature if prefs is not None else True)
     mod = output.add_modifier(obj, arm_mod)
+    if new and arm_mod is not None:
+        # The switch keeps what the user sees: a hidden Armature modifier gives a hidden Skinlab one.
+        mod.show_viewport, mod.show_render = settings.saved_show_viewport, settings.saved_show_render
     # Renders with the UI open run frame handlers on the render thread: locking the interface keeps drawing from
     # reading the mesh while the handler writes it.
     for scene in obj.users_scene:
+        if scene.skinlab_lock_interface_was < 0:
+            scene.skinlab_lock_interface_was = int(scene.render.use_lock_interface)
         scene.render.use_lock_interface = True
     batch.changed()
     return mod
@@ -120,6 +146,7 @@ def add_many(objs, method='DQS'):
     plans, errors = [], []
     for o in objs:
         try:
+            _fresh(o)
             plans.append((o, _check_add(o, method, None)))
         except SkinlabError as ex:
             errors.append(str(ex))
@@ -156,10 +183,14 @@ def remove(obj):
     """Remove Skinlab from obj: its modifier and attribute go, the Armature modifier comes back as it was.
     Returns True if there was something to remove."""
     obj = _mesh_object(obj)
-    had = output.find_modifier(obj) is not None
+    mod = output.find_modifier(obj)
+    had = mod is not None
+    if mod is not None and output.stood_in_modifier(obj) is not None:
+        # ... and back: the Armature modifier shows where Skinlab's showed (its eye is the one the user saw).
+        obj.skinlab.saved_show_viewport, obj.skinlab.saved_show_render = mod.show_viewport, mod.show_render
     output.restore(obj)
     output.remove_modifier(obj)
-    if obj.mode != 'EDIT':
+    if obj.mode != 'EDIT' and not output.needs_helper(obj):
         output.remove_attribute(obj.data)
         stack.remove_maps(obj.data)
     from .compare import live  # the live difference view goes with the skinning it compares
@@ -167,6 +198,10 @@ def remove(obj):
     skins.drop(obj)
     batch.changed()
     obj.skinlab.armature = None
+    for scene in obj.users_scene:  # the scene's last Skinlab object gives Lock Interface back as Add found it
+        if scene.skinlab_lock_interface_was >= 0 and not driver.skinned_objects(scene):
+            scene.render.use_lock_interface = bool(scene.skinlab_lock_interface_was)
+            scene.skinlab_lock_interface_was = -1
     return had
 
 
@@ -198,7 +233,7 @@ def deform(obj, depsgraph=None, method=None):
     arm_mod = output.stood_in_modifier(obj) or inputs.armature_modifier_for(obj, arm)
     skin.plan = stack.plan(obj, arm, output.find_modifier(obj), arm_mod)
     skin.depsgraph = depsgraph  # where an AFFINE plan's deform reads what came into Skinlab's modifier
-    return skin.deform(obj, method, skin.pose(obj, arm, depsgraph))
+    return skin.deform_frame(obj, method, skin.pose(obj, arm, depsgraph), depsgraph)
 
 
 def status(obj):

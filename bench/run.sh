@@ -4,6 +4,7 @@
 #   bench/run.sh kernel     only the kernel benchmark   (-> build/bench/kernel.json, kernel.md)
 #   bench/run.sh blender    only the Blender benchmark  (-> build/bench/blender-VERSION.json, .md)
 #   bench/run.sh methods    BLEND and COR beside LBS and DQS, and the COR precompute (-> build/bench/methods.json, .md)
+#   bench/run.sh shapes     shape keys: a skin of the key mix against the same skin without keys (-> shapes.json, .md)
 #   bench/run.sh flags      the block kernels per build of the library: -O2, -O3, each with -march=native, and
 #                           csrc/Makefile's own flags (-> build/bench/flags.txt, flags.md)
 #   bench/run.sh instructions  instructions a vertex of each block kernel under callgrind (AVX2: valgrind has no
@@ -131,9 +132,10 @@ case "$what" in
   blender) blender_all || status=1 ;;
   stack) blender_all bench/blender/bench_stack.py || status=1 ;;
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
+  shapes) { make -s -C bench/kernel -j2 && "$OUT/bench_shapes" --out "$OUT" "$@"; } || status=1 ;;
   flags) flags "$@" || status=1 ;;
   shot) blender_all bench/blender/bench_shot.py "$@" || status=1 ;;
   instructions) instructions "$@" || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack] [options]" >&2; exit 2 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack|shapes] [options]" >&2; exit 2 ;;
 esac
 exit $status

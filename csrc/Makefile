@@ -39,13 +39,15 @@ FUZZ_SRC := $(ROOT)/tests/fuzz/fuzz_skinlab.c
 METHODS_SRC := $(ROOT)/tests/c/test_methods.c
 BATCH_SRC := $(ROOT)/tests/c/test_batch.c
 STACK_SRC := $(ROOT)/tests/c/test_stack.c
+SHAPES_SRC := $(ROOT)/tests/c/test_shapes.c
 
 .PHONY: all lib test test-asan fuzz clean dist
 all: lib
 lib: $(LIB)
-test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods $(BUILD)/tests/test_batch $(BUILD)/tests/test_stack
+test: $(BUILD)/tests/test_skinlab $(BUILD)/tests/test_methods $(BUILD)/tests/test_batch $(BUILD)/tests/test_stack \
+  $(BUILD)/tests/test_shapes
 test-asan: $(BUILD)/tests/test_skinlab_asan $(BUILD)/tests/test_methods_asan $(BUILD)/tests/test_batch_asan \
-  $(BUILD)/tests/test_stack_asan
+  $(BUILD)/tests/test_stack_asan $(BUILD)/tests/test_shapes_asan
 fuzz: $(BUILD)/tests/fuzz_skinlab
 
 $(BUILD)/obj/%.o: $(SRC)/%.c $(HEADERS)
@@ -94,6 +96,16 @@ $(BUILD)/tests/test_stack_asan: $(STACK_SRC) $(ROOT)/tests/c/check.h $(SOURCES) 
 	@mkdir -p $(dir $@)
 	$(CC) $(BASE) -O1 -g $(SAN) $(STACK_SRC) $(SOURCES) -o $@ $(LIBS)
 
+# Shape keys and skl_deform_positions (tests/c/test_shapes.c), built like the two above.
+$(BUILD)/tests/test_shapes: $(SHAPES_SRC) $(ROOT)/tests/c/check.h $(LIB) $(INC)/skinlab.h
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -pthread -I$(INC) $(WARN) $(SHAPES_SRC) -o $@ \
+	  -L$(BUILD)/lib -lskinlab -Wl,-rpath,$(BUILD)/lib $(LIBS)
+
+$(BUILD)/tests/test_shapes_asan: $(SHAPES_SRC) $(ROOT)/tests/c/check.h $(SOURCES) $(HEADERS)
+	@mkdir -p $(dir $@)
+	$(CC) $(BASE) -O1 -g $(SAN) $(SHAPES_SRC) $(SOURCES) -o $@ $(LIBS)
+
 $(BUILD)/tests/fuzz_skinlab: $(FUZZ_SRC) $(SOURCES) $(HEADERS)
 	@mkdir -p $(dir $@)
 	$(CLANG) $(BASE) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all $(FUZZ_SRC) $(SOURCES) \
@@ -106,7 +118,7 @@ clean:
 # build/dist/PLATFORM/ holds the library; build/dist/PLATFORM/tests/ the C test programs built for that platform.
 #   make -C csrc dist                       all six libraries
 #   make -C csrc dist-PLATFORM              one: linux-x64 linux-arm64 windows-x64 windows-arm64 macos-x64 macos-arm64
-#   make -C csrc dist-test-linux-arm64      test_skinlab, test_methods for qemu-aarch64 (tests/c/run.sh cross)
+#   make -C csrc dist-test-linux-arm64      the C test programs for qemu-aarch64 (tests/c/run.sh cross)
 #   make -C csrc dist-test-windows-x64      test_skinlab.exe, test_methods.exe + skinlab.dll for wine
 #   make -C csrc dist-test-linux-x64-glibc  the linux-x64 test programs built against glibc 2.28 (for Debian 11)
 # Compilers: the x86-64 and arm64 Linux and x86-64 Windows libraries are compiled by GCC 12 (the compiler of the
@@ -184,7 +196,7 @@ dist: $(addprefix dist-,$(PLATFORMS))
 # The C tests for linux-arm64 (run under qemu-aarch64 with Debian's arm64 libc) and windows-x64 (run under wine),
 # linked against the shipped libraries above. The Windows tests use winpthreads, linked in statically; the DLL
 # uses Win32 threads (platform.c).
-TEST_PROGRAMS := test_skinlab test_methods test_batch
+TEST_PROGRAMS := test_skinlab test_methods test_batch test_shapes
 .PHONY: dist-test-linux-arm64 dist-test-windows-x64
 dist-test-linux-arm64: $(addprefix $(DIST)/linux-arm64/tests/,$(TEST_PROGRAMS))
 $(DIST)/linux-arm64/tests/%: $(ROOT)/tests/c/%.c $(ROOT)/tests/c/check.h $(DIST)/linux-arm64/libskinlab.so

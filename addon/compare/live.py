@@ -83,7 +83,7 @@ def after_write(skin, obj, matrices, method, depsgraph):
     if s.against == method:
         positions = skin.out  # the same method: no second deform, the difference is zero
     else:
-        positions = skin.deform(obj, s.against, matrices, _buffer(skin))
+        positions = skin.deform_frame(obj, s.against, matrices, depsgraph, _buffer(skin))  # the frame's input too
     difference.write_compare(obj, positions)
     difference.set_scale(obj, scale_of(obj))
 

@@ -31,6 +31,10 @@ MAX_INFLUENCES = 64
 # in 3.4; skl_envelope.flags.
 MIX_MASK, MIX_MULTI, MIX_MULTI_OLD = 0, 1, 2
 ENVELOPE_DEFORM, ENVELOPE_MULTIPLY = 1, 2
+MAX_SHAPE_KEYS = 65535
+# DQS's sign rule (bind option dq_sign): Blender's (each influence against the running sum, in the order the
+# influences come: pass v.groups' order) or the order-independent one (against the strongest influence).
+DQ_SIGNS = {"BLENDER": 0, "STRONGEST": 1}
 
 # ---- Which build of the library this computer loads -----------------------------------------------------------
 # A package carries one library per platform, in lib/PLATFORM/ next to this file: an extension zip for Blender 4.2+
@@ -223,6 +227,22 @@ _SIGNATURES = {
     "skl_sparsify_weights": (ctypes.c_int32, [
         ctypes.c_size_t, ctypes.c_size_t, ctypes.POINTER(_c_float_p), _c_uint32_p, ctypes.c_size_t, _c_uint32_p,
         _c_uint32_p, _c_float_p, ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
+    "skl_deform_positions": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
+        ctypes.c_size_t]),
+    "skl_deform_shapes": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, ctypes.c_void_p, _c_float_p,
+        ctypes.c_size_t, _c_float_p, ctypes.c_size_t]),
+    "skl_shapes_create": (ctypes.c_int32, [ctypes.c_size_t, _c_float_p, ctypes.c_size_t,
+                                           ctypes.POINTER(ctypes.c_void_p)]),
+    "skl_shapes_destroy": (None, [ctypes.c_void_p]),
+    "skl_shapes_vertex_count": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_shapes_key_count": (ctypes.c_size_t, [ctypes.c_void_p]),
+    "skl_shapes_key_vertices": (ctypes.c_size_t, [ctypes.c_void_p, ctypes.c_size_t]),
+    "skl_shapes_set_key": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_size_t, _c_float_p, _c_float_p, _c_float_p,
+                                            ctypes.c_size_t]),
+    "skl_shapes_mix": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_void_p, _c_float_p, ctypes.c_size_t, _c_float_p,
+                                        ctypes.c_size_t]),
 }
 
 _lib = None
@@ -303,6 +323,18 @@ def _need(buf, count, name):
         raise SkinlabError("%s holds %d values, %d needed" % (name, len(buf), count))
 
 
+# Stands in for an empty values array (a set of 0 keys): an empty array has no address, and the library wants one.
+_NO_VALUES = array("f", [0.0])
+
+
+def _method_code(method):
+    if isinstance(method, str):
+        if method not in METHODS:
+            raise SkinlabError("unknown method %r (expected one of %s)" % (method, ", ".join(METHODS)))
+        return METHODS[method]
+    return method
+
+
 def uint_array(values=()):
     """array('I') of 32-bit items ('I' is 32 bits on every platform Blender runs on; checked)."""
     a = array("I", values)
@@ -350,7 +382,7 @@ class Bind:
     blend_weights (array('f') of n_vertices, each in [0, 1]) or blend_factor: method BLEND's mix, 0 = LBS, 1 = DQS."""
 
     def __init__(self, rest, offsets, bones, weights, n_bones, bone_rest=None, max_influences=0, blend_weights=None,
-                 blend_factor=0.0):
+                 blend_factor=0.0, dq_sign='BLENDER'):
         self._lib = load()
         self._handle = ctypes.c_void_p()
         p_rest = _ptr(rest, "f", _c_float_p)
@@ -380,7 +412,11 @@ class Bind:
             p_bones = _ptr(dummy_u, "I", _c_uint32_p)
         if p_weights is None:
             p_weights = _ptr(dummy_f, "f", _c_float_p)
-        options = _BindOptions(max_influences, BIND_OPTIONS_LAYOUT_2, None, None, blend_factor, 0)
+        if dq_sign not in DQ_SIGNS:
+            raise SkinlabError("unknown DQS sign rule %r: use %s" % (dq_sign,
+                                                                       ", ".join("'%s'" % k for k in DQ_SIGNS)))
+        options = _BindOptions(max_influences, BIND_OPTIONS_LAYOUT_2, None, None, blend_factor,
+                               DQ_SIGNS[dq_sign])
         if bone_rest is not None:
             _need(bone_rest, 12 * n_bones, "bone rest matrices")
             options.bone_rest = _ptr(bone_rest, "f", _c_float_p)
@@ -396,14 +432,22 @@ class Bind:
         self.influence_count = self._lib.skl_bind_influence_count(handle)
         self.memory_bytes = self._lib.skl_bind_memory_bytes(handle)
 
-    def deform(self, ctx, method, matrices, out=None):
+    def deform(self, ctx, method, matrices, out=None, positions=None):
         """Deform by one pose: matrices is array('f') of 12*bone_count (3x4 row-major, rest mesh space to posed
-        mesh space). Writes and returns out, array('f') of 3*vertex_count (made if None)."""
+        mesh space). Writes and returns out, array('f') of 3*vertex_count (made if None). positions: array('f') of
+        3*vertex_count to deform instead of the bind's rest (a shape-key mix, say); it may be out itself."""
         method, p_mat = self._method_and_matrices(method, matrices)
         if out is None:
             out = array("f", bytes(12 * self.vertex_count))
         p_out = _ptr(out, "f", _c_float_p)
         _need(out, 3 * self.vertex_count, "output positions")
+        if positions is not None:
+            p_in = _ptr(positions, "f", _c_float_p)
+            _need(positions, 3 * self.vertex_count, "input positions")
+            with ctx.lock:
+                _check(self._lib.skl_deform_positions(ctx._handle, self._handle, method, p_mat, self.bone_count,
+                                                      p_in, p_out, self.vertex_count), "skl_deform_positions")
+            return out
         with ctx.lock:
             _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
                                         self.vertex_count), "skl_deform")
@@ -412,10 +456,7 @@ class Bind:
     def _method_and_matrices(self, method, matrices):
         if not self._handle:
             raise SkinlabError("the bind was freed")
-        if isinstance(method, str):
-            if method not in METHODS:
-                raise SkinlabError("unknown method %r (expected one of %s)" % (method, ", ".join(METHODS)))
-            method = METHODS[method]
+        method = _method_code(method)
         p_mat = _ptr(matrices, "f", _c_float_p)
         if len(matrices) != 12 * self.bone_count:
             raise SkinlabError("%d matrix floats for %d bones (12 a bone needed)" % (len(matrices), self.bone_count))
@@ -467,6 +508,26 @@ class Bind:
                                                self.vertex_count), "skl_deform_affine")
         return outs
 
+    def deform_shapes(self, ctx, method, matrices, shapes, values, out=None):
+        """Deform the shape-key mix of shapes (a Shapes over this bind's vertices) at values (array('f') of
+        shapes.key_count) by one pose, in one library call. Writes and returns out (made if None)."""
+        if not shapes._handle:
+            raise SkinlabError("the shape keys were freed")
+        method, p_mat = self._method_and_matrices(method, matrices)
+        if shapes.vertex_count != self.vertex_count or len(values) != shapes.key_count:
+            raise SkinlabError("shape keys of %d vertices and %d values for a bind of %d vertices and %d keys"
+                               % (shapes.vertex_count, len(values), self.vertex_count, shapes.key_count))
+        p_val = _ptr(values if len(values) else _NO_VALUES, "f", _c_float_p)
+        if out is None:
+            out = array("f", bytes(12 * self.vertex_count))
+        p_out = _ptr(out, "f", _c_float_p)
+        _need(out, 3 * self.vertex_count, "output positions")
+        with ctx.lock:
+            _check(self._lib.skl_deform_shapes(ctx._handle, self._handle, method, p_mat, self.bone_count,
+                                               shapes._handle, p_val, shapes.key_count, p_out, self.vertex_count),
+                   "skl_deform_shapes")
+        return out
+
     def compute_cor(self, ctx, triangles, sigma=0.0, subdivide=0.0):
         """Compute and keep each vertex's centre of rotation (method COR) from the mesh's triangles:
         array('I') of 3 vertex indices a triangle. sigma, subdivide: 0 for the library's defaults."""
@@ -489,7 +550,8 @@ class Bind:
     def centers(self):
         """The centres of rotation, array('f') of 3*vertex_count (SkinlabError if none were computed)."""
         out = array("f", bytes(12 * self.vertex_count))
-        _check(self._lib.skl_bind_get_centers(self._handle, _ptr(out, "f", _c_float_p), self.vertex_count), "skl_bind_get_centers")
+        _check(self._lib.skl_bind_get_centers(self._handle, _ptr(out, "f", _c_float_p), self.vertex_count),
+               "skl_bind_get_centers")
         return out
 
     def close(self):
@@ -545,27 +607,123 @@ def sparsify(groups, n_vertices, group_bone, n_bones):
         del bones[:]
         del weights[:]
     return offsets, bones, weights
+class Shapes:
+    """Relative shape keys over a basis, mixed as Blender mixes them (skl_shapes_*): each key is stored as the
+    vertices where it differs from its reference key, so a key costs what it moves and a key at 0 costs nothing.
+
+    basis: array('f') of 3*n_vertices; n_keys: the keys, each empty until set_key."""
+
+    def __init__(self, basis, n_keys):
+        self._lib = load()
+        self._handle = ctypes.c_void_p()
+        p_basis = _ptr(basis, "f", _c_float_p)
+        if len(basis) % 3 or not basis:
+            raise SkinlabError("a shape-key basis needs 3 floats a vertex, got %d floats" % len(basis))
+        if not 0 <= n_keys <= MAX_SHAPE_KEYS:
+            raise SkinlabError("0 to %d shape keys, got %d" % (MAX_SHAPE_KEYS, n_keys))
+        handle = ctypes.c_void_p()
+        _check(self._lib.skl_shapes_create(len(basis) // 3, p_basis, n_keys, ctypes.byref(handle)),
+               "skl_shapes_create")
+        self._handle = handle
+        self.vertex_count = len(basis) // 3
+        self.key_count = n_keys
+
+    def set_key(self, key, positions, reference, weights=None):
+        """Key number key as its difference from reference (both array('f') of 3*vertex_count); weights:
+        array('f') of vertex_count (the key's vertex group, each in [0, 1]) or None. Returns the vertices it moves."""
+        if not self._handle:
+            raise SkinlabError("the shape keys were freed")
+        if not 0 <= key < self.key_count:
+            raise SkinlabError("shape key %d of %d" % (key, self.key_count))
+        n = self.vertex_count
+        p_pos, p_ref = _ptr(positions, "f", _c_float_p), _ptr(reference, "f", _c_float_p)
+        if len(positions) != 3 * n or len(reference) != 3 * n:
+            raise SkinlabError("a shape key needs %d floats (3 a vertex), got %d and %d" % (3 * n, len(positions),
+                                                                                           len(reference)))
+        p_w = None
+        if weights is not None:
+            p_w = _ptr(weights, "f", _c_float_p)
+            _need(weights, n, "shape-key weights")
+        _check(self._lib.skl_shapes_set_key(self._handle, key, p_pos, p_ref, p_w, n), "skl_shapes_set_key")
+        return self._lib.skl_shapes_key_vertices(self._handle, key)
+
+    def key_vertices(self, key):
+        return self._lib.skl_shapes_key_vertices(self._handle, key) if self._handle else 0
+
+    def mix(self, ctx, values, out=None):
+        """The basis moved by every key: values is array('f') of key_count. Writes and returns out, array('f') of
+        3*vertex_count (made if None)."""
+        if not self._handle:
+            raise SkinlabError("the shape keys were freed")
+        if len(values) != self.key_count:
+            raise SkinlabError("%d shape-key values for %d keys" % (len(values), self.key_count))
+        if out is None:
+            out = array("f", bytes(12 * self.vertex_count))
+        p_out = _ptr(out, "f", _c_float_p)
+        _need(out, 3 * self.vertex_count, "output positions")
+        p_val = _ptr(values if len(values) else _NO_VALUES, "f", _c_float_p)
+        with ctx.lock:
+            _check(self._lib.skl_shapes_mix(ctx._handle, self._handle, p_val, self.key_count, p_out,
+                                            self.vertex_count), "skl_shapes_mix")
+        return out
+
+    def close(self):
+        if self._handle:
+            self._lib.skl_shapes_destroy(self._handle)
+            self._handle = ctypes.c_void_p()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
 
 
 _context = None
-_context_threads = 0
+_context_threads = 0  # asked for (the preference): 0 = one a core
+_thread_limit = 0     # the host's own limit (Blender's Render > Performance > Threads, or blender -t): 0 = none
+
+
+def pool_threads():
+    """The threads the process-wide pool runs: what was asked for, never more than the host's limit."""
+    n, limit = _context_threads, _thread_limit
+    if limit and (n == 0 or n > limit):
+        return limit
+    return n
 
 
 def context():
     """The process-wide worker pool, made on first use."""
     global _context
     if _context is None:
-        _context = Context(_context_threads)
+        _context = Context(pool_threads())
     return _context
+
+
+def _remake():
+    global _context
+    if _context is not None:
+        _context.close()
+        _context = None
 
 
 def set_threads(n_threads):
     """Threads for the process-wide pool (0 = one a core); the pool is made again on next use."""
-    global _context, _context_threads
-    _context_threads = max(0, int(n_threads))
-    if _context is not None:
-        _context.close()
-        _context = None
+    global _context_threads
+    if max(0, int(n_threads)) != _context_threads:
+        _context_threads = max(0, int(n_threads))
+        _remake()
+
+
+def limit_threads(n_threads):
+    """Never more than n_threads in the pool (0: no limit); cheap when the limit is unchanged."""
+    global _thread_limit
+    n = max(0, int(n_threads))
+    if n != _thread_limit:
+        before = pool_threads()
+        _thread_limit = n
+        if pool_threads() != before:
+            _remake()
 
 
 _one_bone = {}  # n -> (offsets, bones, weights) of a skin where every vertex follows bone 0 fully

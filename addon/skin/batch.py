@@ -28,7 +28,7 @@ import ctypes
 import time
 from array import array
 
-from . import output, skins
+from . import diagnose, output, skins
 from ..core import native
 
 # Last frame's figures, for the panel and the benchmark (skinlab.frame_stats()).
@@ -337,6 +337,8 @@ def _run(todo, depsgraph):
                    error=True)
             e.last = None
             _plans.pop(p.key, None)
+            if code in diagnose.VALUE_CODES:
+                e.update(p.obj, depsgraph, force=True)  # the skin's own path names the bone or vertex and value
             continue
         try:
             _write(p)
@@ -356,7 +358,7 @@ def _run(todo, depsgraph):
             e.last = None
             _plans.pop(p.key, None)
             continue
-        e.last = (matrices, p.method)
+        e.last = (matrices, p.method, None, e.plan.key)  # as Skin.update keeps it (the batch takes rest inputs)
         st.deform_count += 1
         st.last_ms = c_ms * p.n_vertices / total  # the skin's share of the batch call
         if st.text is not p.status or st.error:

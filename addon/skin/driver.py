@@ -6,13 +6,18 @@ change.
 - frame_change_post: scrubbing, playback and `blender -b -a` renders (there the depsgraph is the render one, so the
   pose is read from the evaluated armature).
 - undo_post / redo_post: the attribute in the undo step may predate the pose: re-check weights and re-deform.
-- load_post: a new file: forget every bind; they are rebuilt lazily on the next update.
+- load_post: a new file: forget every bind, take back what the save handed over, deform every skinned object.
+- save_pre / save_post: a file is written with Blender's own Armature modifier showing the pose (hand_over in
+  output.py), so that it opens animated where the add-on is not installed; the add-on takes it back after the
+  write and when it opens such a file.
 
 Frame changes and pose edits go through batch.frame: one pose read an armature and one library call for every skin
 that can take it (batch.py); the others, and every skin the first time or after a change, through update().
 
 Our own attribute write triggers one more depsgraph update; it finds the same bone matrices as last time and stops
-there, so there is no loop. A re-entry guard covers the rest.
+there, so there is no loop. A re-entry guard covers the rest. That update lists the mesh as changed: the skin
+remembers it wrote (Skin.echo), and any other geometry update of the mesh (a script moving vertices, a shape-key
+setting) makes it read its rest positions again, one bulk read, with no read at all on the frames in between.
 """
 import bpy
 from bpy.app.handlers import persistent
@@ -61,14 +66,20 @@ def _key(idb):
 
 
 def _restore_orphans(scene, ids):
-    """A Skinlab modifier deleted by hand (not with Remove): give the Armature modifier back, as remove() does."""
+    """A Skinlab modifier gone by hand (not with Remove): deleted, give the Armature modifier back, as remove() does;
+    applied (Ctrl+A: the mesh now holds the skinned positions), leave the object as applying the Armature modifier
+    would, that modifier gone too."""
     for kind, name in ids:
         if kind != 'Object':
             continue
         obj = scene.objects.get(name)
         if (obj is not None and obj.type == 'MESH' and obj.skinlab.armature_modifier
                 and output.find_modifier(obj) is None):
-            output.restore(obj)
+            skin = skins.peek(obj)
+            if output.was_applied(obj, skin.inputs.rest if skin is not None and skin.inputs is not None else None):
+                output.forget_stand_in(obj)
+            else:
+                output.restore(obj)
             skins.drop(obj)
 
 
@@ -81,6 +92,10 @@ def on_depsgraph_update(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
+        if _pending:
+            _busy = False
+            _take_on_pending()
+            _busy = True
         ids, geometry = _updated_keys(depsgraph)
         if not ids:
             return
@@ -96,9 +111,15 @@ def on_depsgraph_update(scene, depsgraph=None):
                 continue
             if arm is not None and arm.data is not None and _key(arm.data) in ids:
                 skins.get(obj).invalidate(skins.ARMATURE)  # the armature was edited: its rest may differ
-            if obj.mode == 'WEIGHT_PAINT' and _key(obj.data) in geometry:
-                skins.get(obj).invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
             k = skins.key_of(obj)
+            if _key(obj.data) in geometry:
+                skin = skins.get(obj)
+                if obj.mode == 'WEIGHT_PAINT':
+                    skin.invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
+                elif skin.echo:
+                    skin.echo = False  # our own write coming back
+                elif obj.mode == 'OBJECT':
+                    skin.invalidate(skins.REST)  # a script, a tool or a shape-key setting: read the rest again
             # A pose edit updates the armature's data too: the batch checks the rest itself (batch._pose). Anything
             # that touched the object or its mesh (a vertex group renamed, a modifier changed, our own write seen
             # again) takes the skin through the full update once.
@@ -106,6 +127,7 @@ def on_depsgraph_update(scene, depsgraph=None):
                 batch.forget(k)
             touched_keys.add(k)
         if touched_keys:
+            skins.limit_threads(depsgraph)
             batch.frame(scene, depsgraph, only=touched_keys)
     finally:
         _busy = False
@@ -120,7 +142,23 @@ def on_frame_change(scene, depsgraph=None):
     try:
         if depsgraph is None:
             depsgraph = bpy.context.evaluated_depsgraph_get()
+        if _pending:
+            _busy = False
+            _take_on_pending()
+            _busy = True
+        # A mesh this frame evaluated as changed was edited since the last frame (a script, then frame_set),
+        # unless it is a write of ours from a depsgraph handler that no handler has seen come back yet.
+        _, geometry = _updated_keys(depsgraph)
+        for obj in skinned_objects(scene) if geometry else ():
+            if _key(obj.data) in geometry and obj.mode == 'OBJECT':
+                skin = skins.get(obj)
+                if not skin.echo:
+                    skin.invalidate(skins.REST)
+                    batch.forget(skins.key_of(obj))
+        skins.limit_threads(depsgraph)
         batch.frame(scene, depsgraph)  # every skin of the scene, one library call (batch.py)
+        # This frame's writes are evaluated before Blender leaves the frame change, unseen by any handler.
+        skins.forget_echoes()
     finally:
         _busy = False
 
@@ -143,8 +181,83 @@ def on_undo(scene, *args):
 
 @persistent
 def on_load(*args):
+    """A file opened: forget every skin, take back what a save handed over to Blender's Armature modifier, and
+    deform every skinned object at once, so that what shows and what the panel says are true from the start."""
     batch.reset()
     skins.clear()
+    _refresh_when_enabled()
+
+
+@persistent
+def on_save_pre(*args):
+    """The file written must show the pose where the add-on is not installed: hand every skinned object over to
+    Blender's own Armature modifier for the write (on_save_post takes it back)."""
+    for obj in bpy.data.objects:
+        if obj.type == 'MESH' and obj.library is None:
+            try:
+                output.hand_over(obj)
+            except (RuntimeError, ReferenceError, AttributeError) as ex:
+                print("Skinlab: before saving, '%s': %s" % (obj.name, ex))
+
+
+@persistent
+def on_save_post(*args):
+    take_back_all()
+
+
+def take_back_all():
+    """Skinlab's modifiers on again where a save handed them over (objects whose result this file can hold)."""
+    for obj in bpy.data.objects:
+        if obj.type == 'MESH' and obj.library is None and obj.skinlab.handed_over:
+            if output.needs_helper(obj) and output.helper_of(obj) is None:
+                continue  # its Skinlab modifier came from a library and reads a linked mesh: Blender's stays
+            try:
+                output.take_back(obj)
+            except (RuntimeError, ReferenceError, AttributeError) as ex:
+                print("Skinlab: taking back '%s': %s" % (obj.name, ex))
+
+
+def refresh_all():
+    """Deform every skinned object of every scene now (after a load, or when the add-on is enabled)."""
+    global _busy
+    if _busy:
+        return
+    _busy = True
+    try:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        for scene in bpy.data.scenes:
+            update_scene(scene, depsgraph if scene == bpy.context.scene else scene.view_layers[0].depsgraph,
+                         force=True)
+    except (RuntimeError, ReferenceError, AttributeError, IndexError) as ex:
+        print("Skinlab: refresh:", ex)
+    finally:
+        _busy = False
+
+
+_pending = False  # the add-on was enabled and has not taken on the session's skinned objects yet
+
+
+def _refresh_when_enabled():
+    global _pending
+    _pending = False
+    take_back_all()
+    refresh_all()
+    return None  # once
+
+
+def enabled():
+    """The add-on was enabled (every module registered) in a session that may hold skinned objects, or a file
+    handed over to Blender's modifier: take them on at the first chance. Registration itself runs with Blender's
+    data out of reach, so a timer does it in the interface, and in a background session the first frame change or
+    depsgraph update does."""
+    global _pending
+    _pending = True
+    bpy.app.timers.register(_refresh_when_enabled, first_interval=0.0)
+
+
+def _take_on_pending():
+    if _pending:
+        _refresh_when_enabled()
 
 
 _HANDLERS = (
@@ -153,6 +266,8 @@ _HANDLERS = (
     ("undo_post", on_undo),
     ("redo_post", on_undo),
     ("load_post", on_load),
+    ("save_pre", on_save_pre),
+    ("save_post", on_save_post),
 )
 
 
@@ -170,8 +285,19 @@ def register():
         lst.append(fn)
 
 
+
 def unregister():
+    if bpy.app.timers.is_registered(_refresh_when_enabled):
+        bpy.app.timers.unregister(_refresh_when_enabled)
     for name, fn in _HANDLERS:
         _remove_ours(getattr(bpy.app.handlers, name), fn)
+    # Disabled: nothing will update Skinlab's modifiers any more, so Blender's own skinning takes over, animated
+    # (enabling the add-on again takes it back).
+    try:
+        for obj in bpy.data.objects:
+            if obj.type == 'MESH' and obj.library is None:
+                output.hand_over(obj)
+    except (AttributeError, RuntimeError, ReferenceError) as ex:
+        print("Skinlab: handing over to Blender's Armature modifier:", ex)
     batch.reset()
     skins.clear()

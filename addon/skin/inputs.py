@@ -24,6 +24,20 @@ def find_armature(obj):
     return None, None
 
 
+def deformed_meshes(scene, arm):
+    """The scene's mesh objects arm deforms: through an Armature modifier, an armature parent, or Skinlab standing
+    in for either."""
+    out = []
+    for obj in scene.objects:
+        if obj.type != 'MESH':
+            continue
+        s = obj.skinlab
+        if (s.armature == arm or s.saved_object == arm or find_armature(obj)[0] == arm
+                or any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers)):
+            out.append(obj)
+    return out
+
+
 def armature_modifier_for(obj, arm):
     """obj's first Armature modifier that uses arm, or None."""
     for mod in obj.modifiers:
@@ -44,9 +58,14 @@ def group_bone_map(obj, bone_names):
 
 
 def rest_positions(mesh):
-    """The mesh's own vertex coordinates, array('f') of 3N."""
+    """The positions Blender deforms before any pose, array('f') of 3N: the mesh's own vertex coordinates, or with
+    shape keys the reference key's (Blender's key mix starts there, whatever the mesh's coordinates say)."""
     out = array('f', bytes(12 * len(mesh.vertices)))
-    mesh.vertices.foreach_get('co', out)
+    key = mesh.shape_keys
+    if key is not None and len(key.key_blocks) > 0:
+        key.reference_key.data.foreach_get('co', out)
+    else:
+        mesh.vertices.foreach_get('co', out)
     return out
 
 
@@ -69,6 +88,27 @@ def influences(mesh, gmap):
                 add_weight(g.weight)
         add_offset(len(bones))
     return uint_array(offsets), uint_array(bones), array('f', weights)
+
+
+def group_weights(obj, names):
+    """{name: array('f') of one weight a vertex (0 outside the group)} for each of names that names a vertex group
+    of obj, read in one pass over the vertices (no bulk API: about 2 us a vertex)."""
+    index = {}
+    for name in names:
+        vg = obj.vertex_groups.get(name)
+        if vg is not None:
+            index[vg.index] = name
+    n = len(obj.data.vertices)
+    out = {name: array('f', bytes(4 * n)) for name in index.values()}
+    if not out:
+        return out
+    by_index = {gi: out[name] for gi, name in index.items()}
+    for v in obj.data.vertices:
+        for g in v.groups:
+            a = by_index.get(g.group)
+            if a is not None:
+                a[v.index] = g.weight
+    return out
 
 
 def to_mesh_space(mesh_obj, arm_obj):

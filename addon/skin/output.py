@@ -4,8 +4,15 @@ points there, and the Armature modifier it stands in for.
 
 There is no Python modifier API: the add-on writes the deformed positions into a POINT FLOAT_VECTOR attribute and a
 Geometry Nodes modifier (Set Position from Named Attribute) applies them. The mesh's own coordinates are never
-written, so removing Skinlab loses nothing; the attribute keeps the last pose for a file opened without the add-on.
+written, so removing Skinlab loses nothing.
+
+Where the attribute lives (Target): on the object's own mesh; or, when that mesh is linked from a library (a
+library-overridden character keeps its mesh linked, and an attribute written there never reaches the overridden
+object's evaluated mesh), on the mesh of a local helper object, whose attribute the modifier reads through Object
+Info and Sample Index (index for index). The helper has vertices only, so it draws and renders nothing.
 """
+from array import array
+
 import bpy
 
 from ..core.native import SkinlabError
@@ -15,6 +22,8 @@ MODIFIER = "Skinlab"
 NODE_GROUP = "Skinlab"
 _MARK = "skinlab_node_group"  # custom property that tells our node group from a user's one with the same name
 _AFFINE_MARK = "skinlab_affine_node_group"  # the same for stack.py's node group (the AFFINE output mode)
+_HELPER_MARK = "skinlab_helper"  # on a helper's node group: the helper object's name
+_OWNER = "skinlab_owner"  # on a helper object: the name of the object whose result it holds
 
 # What a modifier before Skinlab does to the mesh (stack.py reads the stack with these): one that moves vertices is
 # skinned as Blender skins it; one that edits weights would change what Skinlab reads from the vertex groups; any
@@ -52,10 +61,140 @@ def _valid_group(ng):
             and (ng.get(_MARK) == 1 or ng.get(_AFFINE_MARK) == 1))
 
 
+def _enabled_input(node, name, kind):
+    # 3.4's Sample Index has one Value input a data type; the enabled one of the kind is the one in use.
+    for sock in node.inputs:
+        if sock.name == name and sock.type == kind and sock.enabled:
+            return sock
+    return node.inputs[name]
+
+
+def _enabled_output(node, kind):
+    for sock in node.outputs:
+        if sock.type == kind and sock.enabled:
+            return sock
+    return node.outputs[0]
+
+
+def helper_node_group(helper):
+    """The node group of an object whose attribute lives on helper: Group Input -> Set Position (Position = Sample
+    Index (Object Info (helper), Named Attribute, Index)) -> Group Output. One a helper, named after it."""
+    for ng in bpy.data.node_groups:
+        if _valid_group(ng) and ng.library is None and ng.get(_HELPER_MARK) == helper.name:
+            info = ng.nodes.get("Helper")
+            if info is not None and info.inputs[0].default_value == helper:
+                return ng
+    ng = bpy.data.node_groups.new(NODE_GROUP + " " + helper.name, 'GeometryNodeTree')
+    ng[_MARK] = 1
+    ng[_HELPER_MARK] = helper.name
+    new_geometry_socket(ng, "Geometry", 'INPUT')
+    new_geometry_socket(ng, "Geometry", 'OUTPUT')
+    if hasattr(ng, "is_modifier"):
+        ng.is_modifier = True
+    nodes, links = ng.nodes, ng.links
+    gin = nodes.new('NodeGroupInput')
+    gout = nodes.new('NodeGroupOutput')
+    setpos = nodes.new('GeometryNodeSetPosition')
+    info = nodes.new('GeometryNodeObjectInfo')
+    info.name = "Helper"
+    info.transform_space = 'ORIGINAL'
+    info.inputs[0].default_value = helper
+    attr = nodes.new('GeometryNodeInputNamedAttribute')
+    attr.data_type = 'FLOAT_VECTOR'
+    attr.inputs["Name"].default_value = ATTRIBUTE
+    index = nodes.new('GeometryNodeInputIndex')
+    sample = nodes.new('GeometryNodeSampleIndex')
+    sample.data_type = 'FLOAT_VECTOR'
+    sample.domain = 'POINT'
+    for node, loc in ((gin, (-600, 0)), (info, (-600, -150)), (attr, (-600, -350)), (index, (-600, -450)),
+                      (sample, (-350, -150)), (setpos, (-100, 0)), (gout, (150, 0))):
+        node.location = loc
+    links.new(gin.outputs[0], setpos.inputs["Geometry"])
+    links.new(info.outputs["Geometry"], sample.inputs["Geometry"])
+    links.new(vector_output(attr), _enabled_input(sample, "Value", 'VECTOR'))
+    links.new(index.outputs[0], sample.inputs["Index"])
+    links.new(_enabled_output(sample, 'VECTOR'), setpos.inputs["Position"])
+    links.new(setpos.outputs["Geometry"], gout.inputs[0])
+    return ng
+
+
+def needs_helper(obj):
+    """True when obj's mesh cannot hold obj's own result: it is linked (from a library, as an override leaves it),
+    or other objects share it (linked duplicates, each posed as its own object)."""
+    mesh = obj.data
+    return mesh.library is not None or getattr(mesh, "override_library", None) is not None or mesh.users > 1
+
+
+def helper_of(obj):
+    """obj's own helper object, or None. A copy of obj (Duplicate Linked) copies the pointer too: the helper belongs
+    to the object named in it, and a copy makes its own."""
+    h = obj.skinlab.helper
+    if h is None or h.type != 'MESH':
+        return None
+    owner = h.get(_OWNER)
+    if owner != obj.name:
+        claimed = bpy.data.objects.get(owner) if owner else None
+        if claimed is not None and claimed != obj and claimed.skinlab.helper == h:
+            return None  # the original's
+        h[_OWNER] = obj.name  # obj was renamed: still its own
+    return h
+
+
+def ensure_helper(obj, rest):
+    """obj's helper object, made (or remade at the mesh's vertex count) and linked to the scenes obj is in; its
+    attribute starts at rest (array('f') 3N)."""
+    n = len(rest) // 3
+    helper = helper_of(obj)
+    if helper is not None and len(helper.data.vertices) != n:
+        remove_helper(obj)
+        helper = None
+    if helper is None:
+        me = bpy.data.meshes.new(obj.name + " (Skinlab)")
+        me.vertices.add(n)
+        helper = bpy.data.objects.new(obj.name + " (Skinlab)", me)
+        helper[_OWNER] = obj.name
+        helper.hide_select = True
+        helper.hide_render = True  # it renders nothing anyway (no faces); keep it out of the way
+        for scene in obj.users_scene:
+            scene.collection.objects.link(helper)
+        obj.skinlab.helper = helper
+    write_positions(helper.data, rest)
+    return helper
+
+
+def use_helper(obj, rest):
+    """Switch obj to its own helper (its mesh became shared, or it is a copy of a skinned object)."""
+    ensure_helper(obj, rest)
+    mod = find_modifier(obj)
+    if mod is not None:
+        mod.node_group = helper_node_group(helper_of(obj))
+
+
+def remove_helper(obj):
+    helper = helper_of(obj)
+    obj.skinlab.helper = None
+    if helper is None:
+        return
+    for ng in list(bpy.data.node_groups):
+        if ng.get(_HELPER_MARK) == helper.name and ng.library is None and ng.users == 0:
+            bpy.data.node_groups.remove(ng)
+    me = helper.data
+    bpy.data.objects.remove(helper)
+    if me.users == 0:
+        bpy.data.meshes.remove(me)
+
+
+def target_mesh(obj):
+    """The mesh whose attribute Skinlab's modifier on obj reads: obj's own, or its helper's."""
+    helper = helper_of(obj)
+    return helper.data if helper is not None else obj.data
+
+
 def node_group():
     """Our node group: Group Input -> Set Position (Position = Named Attribute) -> Group Output."""
     for ng in bpy.data.node_groups:
-        if ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1 and ng.library is None:
+        if (ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1 and ng.library is None
+                and ng.get(_HELPER_MARK) is None):
             return ng
     ng = bpy.data.node_groups.new(NODE_GROUP, 'GeometryNodeTree')
     ng[_MARK] = 1
@@ -103,11 +242,17 @@ def move_modifier(obj, mod, index):
 
 def add_modifier(obj, arm_mod):
     """Add (or find) the Skinlab modifier, placed just after arm_mod when there is one, so that the modifiers after
-    the Armature modifier (a Subdivision Surface, say) still run after the skinning."""
+    the Armature modifier (a Subdivision Surface, say) still run after the skinning. With a helper object its node
+    group reads the helper's attribute."""
     mod = find_modifier(obj)
     if mod is None:
         mod = obj.modifiers.new(MODIFIER, 'NODES')
-    if mod.node_group is None or not _valid_group(mod.node_group):
+    helper = helper_of(obj)
+    want = helper_node_group(helper) if helper is not None else None
+    if want is not None:
+        if mod.node_group != want:
+            mod.node_group = want
+    elif mod.node_group is None or not _valid_group(mod.node_group) or mod.node_group.get(_HELPER_MARK) is not None:
         mod.node_group = node_group()
     if arm_mod is not None:
         mods = list(obj.modifiers)
@@ -119,10 +264,31 @@ def add_modifier(obj, arm_mod):
 
 
 def stood_in_modifier(obj):
-    """The Armature modifier Skinlab stands in for on obj, or None."""
-    name = obj.skinlab.armature_modifier
-    mod = obj.modifiers.get(name) if name else None
-    return mod if mod is not None and mod.type == 'ARMATURE' else None
+    """The Armature modifier Skinlab stands in for on obj, or None. Found by name; a modifier renamed since is found
+    by its persistent id (Blender 4.2+) or, before that, by its place in the stack, and the name is updated."""
+    s = obj.skinlab
+    name = s.armature_modifier
+    if not name:
+        return None
+    mod = obj.modifiers.get(name)
+    if mod is not None and mod.type == 'ARMATURE':
+        return mod
+    found = None
+    if s.armature_modifier_uid:  # set where Blender has persistent ids
+        found = next((m for m in obj.modifiers if getattr(m, "persistent_uid", 0) == s.armature_modifier_uid), None)
+    elif 0 <= s.armature_modifier_index < len(obj.modifiers):
+        found = obj.modifiers[s.armature_modifier_index]
+    if found is None or found.type != 'ARMATURE' or found.show_viewport or found.show_render:
+        return None  # an Armature modifier that shows is not the one Skinlab turned off
+    s.armature_modifier = found.name
+    return found
+
+
+def _remember(obj, arm_mod):
+    s = obj.skinlab
+    s.armature_modifier = arm_mod.name
+    s.armature_modifier_uid = getattr(arm_mod, "persistent_uid", 0)
+    s.armature_modifier_index = list(obj.modifiers).index(arm_mod)
 
 
 def stand_in(obj, arm_mod, detach=True):
@@ -133,9 +299,9 @@ def stand_in(obj, arm_mod, detach=True):
     if arm_mod is None:
         restore(obj)
         return
-    if s.armature_modifier != arm_mod.name:
+    if stood_in_modifier(obj) != arm_mod:
         restore(obj)
-        s.armature_modifier = arm_mod.name
+        _remember(obj, arm_mod)
         s.saved_show_viewport = arm_mod.show_viewport
         s.saved_show_render = arm_mod.show_render
     arm_mod.show_viewport = False
@@ -159,12 +325,95 @@ def restore(obj):
             arm_mod.object = s.saved_object
     s.saved_object = None
     s.armature_modifier = ""
+    s.handed_over = False
+
+
+def forget_stand_in(obj):
+    """After Skinlab's modifier was applied: what applying the Armature modifier would leave, that modifier gone
+    (the mesh already holds the skinned positions)."""
+    arm_mod = stood_in_modifier(obj)
+    if arm_mod is not None:
+        obj.modifiers.remove(arm_mod)
+    s = obj.skinlab
+    s.saved_object = None
+    s.armature_modifier = ""
+    s.handed_over = False
+    remove_helper(obj)
+    if obj.data.library is None and obj.mode != 'EDIT':
+        remove_attribute(obj.data)
+
+
+def was_applied(obj, rest=None):
+    """Skinlab's modifier is gone: was it applied (the mesh's coordinates now hold what it showed) rather than
+    deleted? One read of the coordinates and of the attribute, only when the modifier went. rest: the rest
+    positions the skin was bound with, if known."""
+    mesh = obj.data
+    attr = mesh.attributes.get(ATTRIBUTE)
+    if attr is None or mesh.library is not None or attr.domain != 'POINT' or attr.data_type != 'FLOAT_VECTOR':
+        return False
+    n = len(mesh.vertices)
+    co, shown = array('f', bytes(12 * n)), array('f', bytes(12 * n))
+    mesh.vertices.foreach_get('co', co)
+    attr.data.foreach_get('vector', shown)
+    if co != shown:
+        return False  # deleted: the coordinates are still the rest
+    if rest is not None and co != rest:
+        return True  # the coordinates moved to what the modifier showed
+    # The pose was the rest, so the coordinates tell nothing: only the last operator does. Keep the Armature
+    # modifier unless it says Apply (either way nothing moves now).
+    ops = bpy.context.window_manager.operators
+    return len(ops) > 0 and ops[-1].bl_idname == 'OBJECT_OT_modifier_apply'
+
+
+def hand_over(obj):
+    """For a file being written: Blender's own Armature modifier shows the pose in it, as where the add-on is not
+    installed, and Skinlab's modifier is off; handed_over says so in the file. Returns True if obj changed."""
+    s = obj.skinlab
+    mod = find_modifier(obj)
+    arm_mod = stood_in_modifier(obj)
+    if mod is None or arm_mod is None or s.handed_over:
+        return False
+    s.live_show_viewport, s.live_show_render = mod.show_viewport, mod.show_render
+    arm_mod.show_viewport, arm_mod.show_render = mod.show_viewport, mod.show_render
+    if arm_mod.object is None and s.saved_object is not None:
+        arm_mod.object = s.saved_object
+        s.detached = True
+    mod.show_viewport = mod.show_render = False
+    s.handed_over = True
+    return True
+
+
+def take_back(obj):
+    """After the file was written, or when a file written so is opened with the add-on: Skinlab's modifier shows
+    again and the Armature modifier is off (and detached, if it was) as before."""
+    s = obj.skinlab
+    mod = find_modifier(obj)
+    arm_mod = stood_in_modifier_even_shown(obj)
+    if not s.handed_over or mod is None:
+        return False
+    mod.show_viewport, mod.show_render = s.live_show_viewport, s.live_show_render
+    if arm_mod is not None:
+        arm_mod.show_viewport = arm_mod.show_render = False
+        if s.detached and arm_mod.object is not None:
+            s.saved_object = arm_mod.object
+            arm_mod.object = None
+    s.detached = False
+    s.handed_over = False
+    return True
+
+
+def stood_in_modifier_even_shown(obj):
+    """stood_in_modifier, also while it shows (a file handed over to Blender's modifier)."""
+    name = obj.skinlab.armature_modifier
+    mod = obj.modifiers.get(name) if name else None
+    return mod if mod is not None and mod.type == 'ARMATURE' else stood_in_modifier(obj)
 
 
 def remove_modifier(obj):
     mod = find_modifier(obj)
     if mod is not None:
         obj.modifiers.remove(mod)
+    remove_helper(obj)
 
 
 def attribute(mesh):

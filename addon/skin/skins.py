@@ -6,7 +6,10 @@ deforms, and writes the result where Skinlab's modifier reads it.
     skin.update(obj, depsgraph)                # the whole frame: prepare, pose, deform, write (never raises)
     skin.prepare(obj, arm)                     # a valid bind for the object as it is now (reads what is stale)
     matrices = skin.pose(obj, arm, depsgraph)  # the bones' matrices for this frame
-    out = skin.deform(obj, method, matrices)   # array('f') of 3N mesh-local positions
+    out = skin.deform_frame(obj, method, matrices, depsgraph)  # array('f') of 3N mesh-local positions: the
+                                               # skin of the frame's input (the rest, or the shape-key mix)
+    x = skin.input_positions(obj, depsgraph)   # that input: None (the rest) or array('f') 3N (the mix)
+    out = skin.deform(obj, method, matrices, positions=x)  # the same, from positions given
 
 A Skin holds no Blender data, only flat arrays and the library's bind, and it is keyed by the object's full name,
 which survives undo, save and reload (an Object pointer does not). Every use re-validates the sizes against the
@@ -15,8 +18,10 @@ mesh as it is now, so a bind of the wrong size never reaches C.
 What prepare() reads again, and when:
 - the topology signature changed (vertex, edge, face or loop count, vertex group names, deform bones, armature,
   B-Bone layout): the inputs, then a new bind;
-- invalidate(WEIGHTS) (after Weight Paint, Edit Mode, undo, reload): the inputs, and a new bind only if they
-  differ;
+- invalidate(WEIGHTS) (after Weight Paint, Edit Mode, Sculpt Mode, undo, reload): the inputs and the shape keys,
+  and a new bind only if they differ;
+- invalidate(REST) (the mesh's geometry changed under us, and not by our own write): the rest positions, one bulk
+  read, compared; a new bind and the shape keys again only if they moved;
 - invalidate(ARMATURE) (the armature was edited, undo, reload): the bones' rest inverses;
 - the objects moved relative to each other: the bones' rest frames in mesh space. A new bind only when the space
   changes: a placement that is no similarity (non-uniform scale or shear between mesh and armature) binds in
@@ -29,12 +34,13 @@ from array import array
 
 from mathutils import Matrix
 
-from . import bbone, groups, inputs, methods, output, stack
+from . import bbone, diagnose, groups, inputs, methods, output, shapes, stack
 from ..core import mathutil, native
 from ..core.native import SkinlabError
 
 # What invalidate() marks stale.
-WEIGHTS = "weights"    # rest positions and vertex-group weights: read again, bind again only if they changed
+WEIGHTS = "weights"    # rest positions, vertex-group weights and shape keys: read again, bind again only if changed
+REST = "rest"          # the rest positions only (a script or a tool moved them): one read, compared
 ARMATURE = "armature"  # the armature's rest: the bones' rest inverses again
 
 
@@ -104,12 +110,14 @@ class Skin:
         self.key = key
         self.token = None       # identity() of the object this skin was read from
         self.signature = None   # signature() the inputs were read for
+        self.bone_list = None   # the armature's bone names when the signature was taken (for renames)
         self.inputs = None      # Inputs
         self.stale = {WEIGHTS, ARMATURE}
         self.space = Space()
         self.bbone = None       # bbone.Expansion when an influence is on a B-Bone: the bind's bones are its slots
         self.blend = methods.BlendFactors()
         self.cor = methods.Centres()
+        self.keys = None        # shapes.ShapeKeys while the mesh has shape keys: the input is their mix
         self.bind = None        # native.Bind
         self.bind_rest = None   # the rest positions the bind was made with (mesh or armature space)
         self.bind_bone_rest = None  # the bone rest frames the bind was made with
@@ -129,15 +137,20 @@ class Skin:
         self.input_x = None
         self.bind_x = None
         self.depsgraph = None   # the depsgraph of the update running now (AFFINE deforms read their input there)
+        self.bind_dq_sign = None    # the DQS sign rule the bind was made with (obj.skinlab.dq_sign)
         self.out = self.tmp = self.maps = None  # output buffers, reused frame to frame
         self.last_mode = None
-        self.last = None        # (matrices, method, plan) of the last write: the same pose is not written twice
+        # (matrices, method, input state, plan key) of the last write: the same frame is not written twice
+        self.last = None
+        self.echo = False       # our last write will come back as a geometry update of the mesh: not an edit
+        self.mix = None         # the shape-key mix's buffer
+        self._posed = None      # (mesh, armature) of the last pose(), evaluated: only to explain an error
         self.status = Status()
 
     # -- the steps --------------------------------------------------------------------------------------------
 
     def invalidate(self, *what):
-        """Mark WEIGHTS and / or ARMATURE stale: the next prepare() reads them again."""
+        """Mark WEIGHTS, REST and / or ARMATURE stale: the next prepare() reads them again."""
         self.stale.update(what)
 
     def prepare(self, obj, arm, mesh_eval=None, arm_eval=None):
@@ -145,6 +158,7 @@ class Skin:
 
         mesh_eval / arm_eval: the evaluated objects whose transforms place the bones (defaults: the originals)."""
         check_mesh(obj, self.plan.use_envelopes)
+        self._posed = (mesh_eval or obj, arm_eval or arm)  # for an error's message (diagnose.py)
         token = identity(obj)
         if token != self.token:
             # Another object under the same name (deleted and made again), or the same one after undo: re-read once.
@@ -158,16 +172,41 @@ class Skin:
         mask_for = (self.plan.mask_group, self.plan.invert)
         if WEIGHTS in self.stale or mask_for != self.mask_for or self.bind is None:
             self.mask, self.mask_for = stack.mask_weights(obj, self.plan), mask_for
+        rebind = rebind or obj.skinlab.dq_sign != self.bind_dq_sign
         self.stale.discard(WEIGHTS)
         src_mesh, src_arm = mesh_eval or obj, arm_eval or arm
         rebind = self._place(src_mesh, src_arm, arm, rebind) or rebind
         if rebind or self.bind is None:
-            self._make_bind()
+            self._make_bind(obj)
         if self.bind.vertex_count != len(obj.data.vertices) or self.bind.bone_count != self.n_slots:
             # Cannot happen unless the mesh changed under us between the signature and now; never hand C a bad size.
             self.free()
             raise SkinlabError("the bind of '%s' no longer matches its mesh: rebind" % obj.name)
         return self
+
+    @property
+    def input(self):
+        """What the bones deform: 'REST' (the bind's rest positions), 'SHAPES' (the shape-key mix, which Skinlab
+        mixes) or 'STACK' (what comes into Skinlab's modifier, in Blender's evaluation only: stack.py)."""
+        if self.plan.skin_input == stack.STACK:
+            return 'STACK'
+        return 'REST' if self.keys is None else 'SHAPES'
+
+    def input_state(self, obj, depsgraph):
+        """What this frame's input positions depend on (None for the rest): equal states, equal inputs."""
+        return None if self.input != 'SHAPES' else self.keys.frame_state(obj, depsgraph)
+
+    def input_positions(self, obj, depsgraph, state=None):
+        """The positions the bones deform on depsgraph's frame: None (the bind's rest, or a STACK input, which
+        only Blender's evaluation holds) or array('f') of 3N."""
+        if self.input != 'SHAPES':
+            return None
+        if state is None:
+            state = self.keys.frame_state(obj, depsgraph)
+        n = 3 * self.bind.vertex_count
+        if self.mix is None or len(self.mix) != n:
+            self.mix = array('f', bytes(4 * n))
+        return self.keys.positions(state, self.mix)
 
     def pose(self, obj, arm, depsgraph):
         """The bones' (or B-Bone slots') matrices for depsgraph's frame, rest mesh space to posed mesh space:
@@ -184,50 +223,55 @@ class Skin:
             return bbone.pose_matrices(mesh_eval, arm_eval, names, self.bbone, rest_inv, armature_space)
         return inputs.pose_matrices(mesh_eval, arm_eval, names, rest_inv, armature_space)
 
-    def deform(self, obj, method, matrices, out=None, depsgraph=None):
+    def deform_frame(self, obj, method, matrices, depsgraph, out=None, state=None):
+        """The skin of depsgraph's frame: deform() of this frame's input (the rest, or the shape-key mix, which
+        the library mixes and skins in one call where it can). state: input_state(), if already read."""
+        limit_threads(depsgraph)
+        if state is None:
+            state = self.input_state(obj, depsgraph)
+        if (state is not None and state[0] == "MIX" and self.space.to_mesh is None and self.mask is None
+                and self.plan.output == stack.ABSOLUTE):
+            return self.deform(obj, method, matrices, out, values=state[1], depsgraph=depsgraph)
+        return self.deform(obj, method, matrices, out, self.input_positions(obj, depsgraph, state),
+                           depsgraph=depsgraph)
+
+    def deform(self, obj, method, matrices, out=None, positions=None, values=None, depsgraph=None):
         """Skin with the bind into out (array('f') of 3N, made if None), in mesh space whatever space the bind is
         in. obj: the original object (BLEND's factors and COR's triangles are read from it when needed).
+        positions: the input positions (input_positions()), None for the bind's rest; values: instead of
+        positions, the shape-key values of a mesh-space bind (the library mixes the keys and skins the mix).
         depsgraph: where an AFFINE plan's deform finds what came into Skinlab's modifier (default: the one of the
         update running now)."""
         self._ready(obj, method, matrices)
-        p = self.plan
-        if p.output == stack.AFFINE or self.mask is not None:
-            # What comes into the modifier is only in Blender's evaluation (where the AFFINE node group keeps it);
-            # the mask and the Multi Modifier's mix: the library mixes, in mesh space.
-            prev = None
-            if p.output == stack.AFFINE:
-                depsgraph = depsgraph or self.depsgraph
-                prev = stack.captured_input(obj, depsgraph) if depsgraph is not None else None
-                if prev is None:
-                    raise SkinlabError(p.why_affine())
-            to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
-            return self.bind.deform_stack(native.context(), method, matrices, input=prev, mask=self.mask,
-                                          to_mesh=to_mesh, out=out, mix=p.mix)
-        if self.space.to_mesh is None:
-            return self.bind.deform(native.context(), method, matrices, out)
-        n = 3 * self.bind.vertex_count
-        self.tmp = self.bind.deform(native.context(), method, matrices,
-                                    self.tmp if self.tmp is not None and len(self.tmp) == n else None)
-        return native.transform_points(self.tmp, mathutil.matrix34(self.space.to_mesh), out)
+        try:
+            return self._deform(obj, method, matrices, out, positions, values, depsgraph)
+        except SkinlabError as ex:
+            if not diagnose.is_value_error(ex):
+                raise
+            raise diagnose.explain(ex, self._explain(obj, matrices, positions, values)) from None
 
-    def deform_maps(self, obj, method, matrices):
+    def deform_maps(self, obj, method, matrices, depsgraph=None, state=None):
         """Each vertex's affine map from the positions that come into Skinlab's modifier to its result (the
-        AFFINE output, stack.py): four array('f') of 3N, mesh space, reused from frame to frame."""
+        AFFINE output, stack.py): four array('f') of 3N, mesh space, reused from frame to frame. A Multi
+        Modifier's first input is the shape-key mix where the mesh has keys."""
         self._ready(obj, method, matrices)
         p = self.plan
+        first = None
+        if p.mix != native.MIX_MASK:
+            first = self.input_positions(obj, depsgraph or self.depsgraph, state)
         to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
         self.maps = self.bind.deform_affine(native.context(), method, matrices, mask=self.mask, mix=p.mix,
-                                            to_mesh=to_mesh, outs=self.maps)
+                                            first=first, to_mesh=to_mesh, outs=self.maps)
         return self.maps
 
-    def result(self, obj, method, matrices):
+    def result(self, obj, method, matrices, depsgraph, state=None):
         """What write() takes for this frame: positions (ABSOLUTE) or the maps (AFFINE)."""
         if self.plan.output == stack.AFFINE:
-            return self.deform_maps(obj, method, matrices)
+            return self.deform_maps(obj, method, matrices, depsgraph, state)
         n = 3 * self.bind.vertex_count
         if self.out is None or len(self.out) != n:
             self.out = array('f', bytes(4 * n))
-        return self.deform(obj, method, matrices, self.out)
+        return self.deform_frame(obj, method, matrices, depsgraph, self.out, state)
 
     def _ready(self, obj, method, matrices):
         """What a deform with this method and pose needs of the bind beyond prepare()."""
@@ -235,24 +279,79 @@ class Skin:
             # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py).
             # (Envelope weights come from inputs read in vertex order already: see _read_inputs.)
             self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.use_envelopes)
-            self._make_bind(keep_rest=True)
+            self._make_bind(obj, keep_rest=True)
         if method == 'BLEND' and not self.blend.in_bind:
             # First BLEND on a bind made without the blend options (deform(method='BLEND') on another method's
             # object): read the factors and bind again from the inputs already read.
             self.blend.wanted = True
             self.blend.refresh(obj, True)
-            self._make_bind(keep_rest=True)
+            self._make_bind(obj, keep_rest=True)
         if method != 'LBS' and self.bind_bone_rest != self.space.bone_rest and mathutil.any_scaled(matrices):
-            self._make_bind(keep_rest=True)  # DQS, BLEND and COR split a scaled bone in its rest frame
+            self._make_bind(obj, keep_rest=True)  # DQS, BLEND and COR split a scaled bone in its rest frame
         if method == 'COR':
             self.cor.ensure(self.bind, obj.data, native.context())
 
+    def _explain(self, obj, matrices, positions, values):
+        """Which bone, object, vertex or shape key holds the number the library refused."""
+        mesh_eval, arm_eval = self._posed if self._posed is not None else (obj, armature_of(obj))
+        names = self.inputs.bone_names
+        slots = self.bbone.slots if self.bbone is not None else None
+        msg = diagnose.pose_problem(obj, arm_eval, lambda i: names[slots[i][0] if slots else i], matrices, mesh_eval)
+        if msg is None and values is not None:
+            msg = diagnose.key_problem(obj, self.keys.names, values) or diagnose.mix_problem(obj, self.keys, values)
+        if msg is None and positions is not None:
+            if self.keys is None:
+                msg = diagnose.rest_problem(obj, positions)
+            else:
+                values = self.keys.values(obj.data.shape_keys)
+                msg = (diagnose.key_problem(obj, self.keys.names, values) or diagnose.rest_problem(obj, positions)
+                       or diagnose.mix_problem(obj, self.keys, values))
+        return msg
+
+    def _deform(self, obj, method, matrices, out, positions, values, depsgraph):
+        p = self.plan
+        if p.output == stack.AFFINE or self.mask is not None:
+            # What comes into the modifier is only in Blender's evaluation (where the AFFINE node group keeps it);
+            # the mask and the Multi Modifier's mix: the library mixes, in mesh space.
+            first = None
+            if p.output == stack.AFFINE:
+                depsgraph = depsgraph or self.depsgraph
+                prev = stack.captured_input(obj, depsgraph) if depsgraph is not None else None
+                if prev is None:
+                    raise SkinlabError(p.why_affine())
+                if p.mix != native.MIX_MASK:
+                    first = positions  # the chain's first input: the shape-key mix (None: the rest)
+            else:
+                prev = positions  # the mask mixes what comes in (the rest, or the key mix) with its skin
+            to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
+            if values is not None and prev is None:
+                prev = self.keys.positions(("MIX", values), self.mix)
+            return self.bind.deform_stack(native.context(), method, matrices, input=prev, mask=self.mask,
+                                          first=first, to_mesh=to_mesh, out=out, mix=p.mix)
+        if values is not None:
+            return self.bind.deform_shapes(native.context(), method, matrices, self.keys.shapes, values, out)
+        if self.space.to_mesh is None:
+            return self.bind.deform(native.context(), method, matrices, out, positions)
+        n = 3 * self.bind.vertex_count
+        self.tmp = self.tmp if self.tmp is not None and len(self.tmp) == n else array('f', bytes(4 * n))
+        if positions is not None:  # into the bind's armature space
+            positions = native.transform_points(positions, mathutil.matrix34(self.space.to_mesh.inverted_safe()),
+                                                self.tmp)
+        self.tmp = self.bind.deform(native.context(), method, matrices, self.tmp, positions)
+        return native.transform_points(self.tmp, mathutil.matrix34(self.space.to_mesh), out)
+
     def write(self, obj, result):
-        """Put result() where Skinlab's modifier reads it: positions, or an AFFINE plan's maps."""
+        """Put result() where Skinlab's modifier reads it: positions, or an AFFINE plan's maps. The write comes
+        back to the depsgraph handler as a geometry update of the mesh, which must not read as an edit of the rest:
+        echo says so (the frame-change handler clears it, as Blender evaluates what a frame handler wrote without
+        telling any handler)."""
         if self.plan.output == stack.AFFINE:
-            stack.write_maps(obj.data, result)
+            mesh = obj.data  # stack.plan refuses AFFINE where the result would need a helper
+            stack.write_maps(mesh, result)
         else:
-            output.write_positions(obj.data, result)
+            mesh = output.target_mesh(obj)
+            output.write_positions(mesh, result)
+        self.echo = mesh == obj.data
 
     def update(self, obj, depsgraph, force=False, written=None):
         """The frame step for obj (an original mesh object with a Skinlab modifier): prepare, pose, deform and
@@ -267,13 +366,13 @@ class Skin:
             self.last = None
             self.status.set("Paused in Edit Mode")
             return False
-        if self.last_mode in ('EDIT', 'WEIGHT_PAINT') and mode != self.last_mode:
+        if self.last_mode in ('EDIT', 'WEIGHT_PAINT', 'SCULPT') and mode != self.last_mode:
             self.invalidate(WEIGHTS)
         self.last_mode = mode
         if not (mod.show_render if is_render(depsgraph) else mod.show_viewport):
             self.last = None  # deform when it is shown again
             return False
-        mesh = obj.data
+        mesh = output.target_mesh(obj)
         if written is not None and mesh.as_pointer() in written:
             return False  # a linked duplicate that agrees was just written
         t0 = time.perf_counter()
@@ -285,17 +384,22 @@ class Skin:
                 self.facts = stack.BoneFacts(arm)
             self.plan = stack.plan(obj, arm, mod, render=is_render(depsgraph), facts=self.facts)
             if self.plan.readback:
-                # The weights depend on where the modifiers before leave the vertices: read that back from this
-                # evaluation (the AFFINE node group keeps it). Before the group has run once there is nothing to
-                # read: the rest stands in for one update, and the write below makes the next one exact.
+                # The weights depend on where the modifiers before (or the shape keys) leave the vertices: read
+                # that back from this evaluation (the AFFINE node group keeps it). Before the group has run once
+                # there is nothing to read: the rest stands in for one update, and the write below makes the next
+                # one exact.
                 self.input_x = stack.captured_input(obj, depsgraph) if stack.valid_group(mod.node_group) else None
                 if self.input_x is None:
                     force = True
-            check_shared_mesh(obj, arm, method)
             matrices = self.pose(obj, arm, depsgraph)
-            if not force and self.last == (matrices, method, self.plan.key):
+            state = self.input_state(obj, depsgraph)
+            frame = (matrices, method, state, self.plan.key)
+            if not force and self.last == frame:
                 return False
-            self.write(obj, self.result(obj, method, matrices))
+            if output.needs_helper(obj) and output.helper_of(obj) is None:
+                output.use_helper(obj, self.inputs.rest)  # its mesh became shared: a result of its own
+                mesh = output.target_mesh(obj)
+            self.write(obj, self.result(obj, method, matrices, depsgraph, state))
             group = (self.plan.output, mod.node_group)
             if group != self.group:  # the node group of the output mode, checked only when either changes
                 stack.use_output(obj, mod, self.plan.output)
@@ -310,7 +414,7 @@ class Skin:
             self.status.set("Blender refused: %s" % ex, error=True)
             self.last = None
             return False
-        self.last = (matrices, method, self.plan.key)
+        self.last = frame
         st = self.status
         st.last_ms = (time.perf_counter() - t0) * 1000.0
         st.deform_count += 1
@@ -323,6 +427,9 @@ class Skin:
         if self.bind is not None:
             self.bind.close()
         self.bind = None
+        if self.keys is not None:
+            self.keys.close()
+        self.keys = None
 
     def batchable(self, obj, method):
         """Can the frame driver's batch (batch.py) deform this skin, as update() just left it? Not: B-Bones, a bind
@@ -353,20 +460,64 @@ class Skin:
         """The bind's bone count: the deform bones, or the B-Bone expansion's slots."""
         return len(self.inputs.bone_names) if self.bbone is None else self.bbone.n_slots
 
+    def follow_renames(self, obj, arm):
+        """Rename obj's vertex groups after the bones renamed since the last look, as Blender does for a mesh whose
+        Armature modifier uses the armature (Skinlab clears that modifier's armature, which keeps Blender from
+        doing it). A rename is a bone whose name changed in place while the others kept theirs. True if it
+        renamed a group."""
+        names = [b.name for b in arm.data.bones]
+        old, self.bone_list = self.bone_list, names
+        if old is None or old == names or len(old) != len(names):
+            return False
+        old_set, new_set = set(old), set(names)
+        renamed = False
+        for was, now in zip(old, names):
+            if was != now and was not in new_set and now not in old_set:
+                vg = obj.vertex_groups.get(was)
+                if vg is not None and obj.vertex_groups.get(now) is None:
+                    vg.name = now
+                    renamed = True
+        return renamed
+
     def _read_inputs(self, obj, arm):
-        """Read the inputs if the signature changed or WEIGHTS is stale; True if the bind must be made again."""
+        """Read the inputs if the signature changed or WEIGHTS or REST is stale, and the shape keys with them;
+        True if the bind must be made again."""
         sig = signature(obj, arm)
+        if sig != self.signature or self.bone_list is None:
+            if self.follow_renames(obj, arm):
+                sig = signature(obj, arm)
+        rebind = keys = False
         if sig != self.signature or self.inputs is None:
             self.inputs = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
             self.signature = sig
-            return True
-        if WEIGHTS in self.stale:
+            rebind = keys = True
+        elif WEIGHTS in self.stale:
             new = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
             self.cor.check = True
+            keys = True
             if new != self.inputs:
                 self.inputs = new
-                return True
-        return False
+                rebind = True
+        elif REST in self.stale:
+            rest = inputs.rest_positions(obj.data)
+            if rest != self.inputs.rest:
+                self.inputs.rest = rest
+                self.cor.check = True
+                rebind = keys = True
+            else:  # a key's Relative To or vertex group may have changed (the panel tags the mesh so)
+                keys = self.keys is not None and self.keys.structure != shapes.structure(obj)
+        self.stale.discard(REST)
+        if keys or (self.keys is None) != (shapes.key_of(obj.data) is None):
+            self._read_keys(obj)
+        return rebind
+
+    def _read_keys(self, obj):
+        if self.keys is not None:
+            self.keys.close()
+            self.keys = None
+        self.last = None
+        if shapes.key_of(obj.data) is not None:
+            self.keys = shapes.ShapeKeys(obj, self.inputs.rest)
 
     def _place(self, src_mesh, src_arm, arm, rebind):
         """Bring the bones' rest into the objects' placement now; True if the bind must be made again."""
@@ -410,7 +561,7 @@ class Skin:
             rebind = True
         return rebind or reweigh
 
-    def _make_bind(self, keep_rest=False):
+    def _make_bind(self, obj, keep_rest=False):
         x, sp = self.inputs, self.space
         if not keep_rest or self.bind_rest is None:
             at = self.input_x if (self.plan.readback and self.input_x is not None) else None
@@ -422,9 +573,18 @@ class Skin:
         self.last = None
         offsets, bones, weights = ((self.bind_weights or (x.offsets, x.bones, x.weights)) if self.bbone is None else
                                    (self.bbone.offsets, self.bbone.bones, self.bbone.weights))
-        self.bind = native.Bind(self.bind_rest, offsets, bones, weights, self.n_slots, sp.bone_rest,
-                                **self.blend.bind_options())
+        try:
+            self.bind = native.Bind(self.bind_rest, offsets, bones, weights, self.n_slots, sp.bone_rest,
+                                    dq_sign=obj.skinlab.dq_sign, **self.blend.bind_options())
+        except SkinlabError as ex:
+            if not diagnose.is_value_error(ex):
+                raise
+            mesh_eval, arm_eval = self._posed if self._posed is not None else (obj, armature_of(obj))
+            raise diagnose.explain(ex, diagnose.rest_problem(obj, x.rest) or diagnose.weights_problem(
+                obj, x.bone_names, x.offsets, x.bones, x.weights) or diagnose.transform_problem(
+                (mesh_eval, arm_eval))) from None
         self.bind_bone_rest = sp.bone_rest
+        self.bind_dq_sign = obj.skinlab.dq_sign
         st = self.status
         st.bind_count += 1
         st.vertices, st.bones, st.influences = (self.bind.vertex_count, self.bind.bone_count,
@@ -442,6 +602,14 @@ def is_render(depsgraph):
     return getattr(depsgraph, "mode", 'VIEWPORT') == 'RENDER'
 
 
+def limit_threads(depsgraph):
+    """Blender's own thread setting (Render > Performance > Threads, which `blender -t` sets) caps the library's
+    pool, as it caps Blender's."""
+    scene = getattr(depsgraph, "scene", None)
+    if scene is not None:
+        native.limit_threads(scene.render.threads)
+
+
 def identity(obj):
     """What tells one object from another that took its name: session_uid (4.x+), else the address."""
     uid = getattr(obj, "session_uid", None)
@@ -454,9 +622,11 @@ def key_of(obj):
 
 def signature(obj, arm):
     mesh = obj.data
+    key = shapes.key_of(mesh)
     return (len(mesh.vertices), len(mesh.edges), len(mesh.polygons), len(mesh.loops),
             tuple(vg.name for vg in obj.vertex_groups),
-            tuple(inputs.deform_bone_names(arm)), key_of(arm), bbone.layout_key(arm))
+            tuple(inputs.deform_bone_names(arm)), key_of(arm), bbone.layout_key(arm),
+            0 if key is None else len(key.key_blocks))
 
 
 def check_mesh(obj, envelopes=False):
@@ -465,9 +635,14 @@ def check_mesh(obj, envelopes=False):
     mesh = obj.data
     if len(mesh.vertices) == 0:
         raise SkinlabError("mesh '%s' has no vertices" % mesh.name)
-    if mesh.shape_keys is not None and len(mesh.shape_keys.key_blocks) > 0:
-        raise SkinlabError("mesh '%s' has shape keys: Skinlab deforms the base mesh only, so it would drop them; "
-                           "apply or remove the shape keys, or use Blender's Armature modifier" % mesh.name)
+    problem = shapes.check(obj)
+    if problem:
+        raise SkinlabError(problem)
+    if (obj.parent is not None and obj.parent_type == 'ARMATURE'
+            and any(m.type == 'ARMATURE' for m in obj.modifiers)):
+        raise SkinlabError("'%s' is parented to '%s' with Armature Deform and also has an Armature modifier, so "
+                           "Blender deforms it twice (the parent's deform, then the modifier's): parent it with "
+                           "Object (Keep Transform), or remove the Armature modifier" % (obj.name, obj.parent.name))
     if len(obj.vertex_groups) == 0 and not envelopes:
         raise SkinlabError("object '%s' has no vertex groups: nothing to skin it with" % obj.name)
 
@@ -486,28 +661,6 @@ def armature_of(obj):
     if arm.type != 'ARMATURE':
         raise SkinlabError("'%s' is a %s, not an armature" % (arm.name, arm.type.lower()))
     return arm
-
-
-def check_shared_mesh(obj, arm, method):
-    """The attribute lives on the mesh: objects sharing it must pose it alike (same armature, method and relative
-    transform), or one would overwrite the other's pose."""
-    import bpy
-    mesh = obj.data
-    if mesh.users <= 1:
-        return
-    rel = obj.matrix_world.inverted_safe() @ arm.matrix_world
-    for other in bpy.data.objects:
-        if other == obj or other.data != mesh or output.find_modifier(other) is None:
-            continue
-        other_arm = other.skinlab.armature or inputs.find_armature(other)[0]
-        same = (other_arm == arm and other.skinlab.method == method)
-        if same:
-            orel = other.matrix_world.inverted_safe() @ other_arm.matrix_world
-            same = all(abs(rel[i][j] - orel[i][j]) <= 1e-6 * (1.0 + abs(rel[i][j]))
-                       for i in range(4) for j in range(4))
-        if not same:
-            raise SkinlabError("mesh '%s' is shared by '%s' and '%s', which pose it differently: make it single "
-                               "user (Object > Relations > Make Single User)" % (mesh.name, obj.name, other.name))
 
 
 # -- every skin of this session -------------------------------------------------------------------------------
@@ -541,6 +694,12 @@ def invalidate_all():
     for s in _skins.values():
         s.invalidate(WEIGHTS, ARMATURE)
         s.last = None
+
+
+def forget_echoes():
+    """A frame change evaluates what our writes tagged without telling the depsgraph handler: no write is pending."""
+    for s in _skins.values():
+        s.echo = False
 
 
 def clear():

@@ -42,6 +42,7 @@ MULTI_RULE_OLD_BEFORE = (3, 5, 0)
 AFFINE_NODE_GROUP = "Skinlab Affine"
 AFFINE_ATTRIBUTES = ("skinlab_affine_x", "skinlab_affine_y", "skinlab_affine_z", "skinlab_affine_t")
 INPUT_ATTRIBUTE = "skinlab_input"  # on the evaluated mesh only: what came into Skinlab's modifier
+SHAPE_KEYS = "<shape keys>"  # Plan.moved_by when the shape keys are what moves the input (see Plan)
 
 
 class Plan:
@@ -56,6 +57,9 @@ class Plan:
     to compare."""
     __slots__ = ("skin_input", "output", "mix", "mask_group", "invert", "use_groups", "use_envelopes", "multiply",
                  "by_position", "moved_by", "readback", "key")
+    # moved_by is SHAPE_KEYS where nothing before moves vertices but the shape keys do and the weights depend on
+    # where they leave them (envelopes, multiply, B-Bones): Blender measures those from the key mix, so Skinlab
+    # reads it back as for a deformer.
 
     def __init__(self):
         self.skin_input, self.output, self.mix = REST, ABSOLUTE, native.MIX_MASK
@@ -76,6 +80,7 @@ class Plan:
         """Why skinlab.deform() has no result yet for this stack: what comes into Skinlab's modifier is read from
         its evaluated result, and there is none (before Add, or before the first evaluation after it)."""
         what = ("the result of the Armature modifier before it (Multi Modifier)" if self.mix != native.MIX_MASK
+                else "where the shape keys leave the mesh" if self.moved_by == SHAPE_KEYS
                 else "where modifier '%s' leaves the mesh" % self.moved_by)
         return ("the skinning's input is %s, which Skinlab reads from its own modifier's evaluated result, and it "
                 "has none yet: add Skinlab, or let the scene update, first" % what)
@@ -155,6 +160,9 @@ def plan(obj, arm, mod=None, arm_mod=None, render=False, facts=None):
         _options(p, obj, facts or BoneFacts(arm), stood, mod, mods, end, moved, render)
     elif moved:
         p.skin_input, p.moved_by = STACK, moved[0][1].name
+    if (p.skin_input == REST and p.by_position and p.mix == native.MIX_MASK and obj.data.shape_keys is not None
+            and len(obj.data.shape_keys.key_blocks) > 1):
+        p.skin_input, p.moved_by = STACK, SHAPE_KEYS  # weights measured from the key mix (see Plan)
     if p.skin_input == STACK and p.by_position:
         # The weights depend on where the modifiers before leave each vertex: Skinlab reads that back from its own
         # modifier's result, which the modifiers after it must leave vertex for vertex.
@@ -163,6 +171,11 @@ def plan(obj, arm, mod=None, arm_mod=None, render=False, facts=None):
             if _shown(m, render) and m.type not in output.DEFORM_ONLY:
                 what = ("bone envelopes" if p.use_envelopes else "B-Bone segments" if not p.multiply
                         else "'Multiply Vertex Group by Envelope' (bone '%s')" % p.multiply[0])
+                if p.moved_by == SHAPE_KEYS:
+                    raise SkinlabError("the Armature modifier '%s' measures %s from where the shape keys leave each "
+                                       "vertex; Skinlab reads that from its own result, and modifier '%s' (%s) after "
+                                       "it changes the vertices: move '%s' below, or keep Blender's Armature "
+                                       "modifier" % (stood.name if stood else "", what, m.name, m.type, m.name))
                 raise SkinlabError("the Armature modifier '%s' measures %s from where modifier '%s' leaves each "
                                    "vertex; Skinlab reads that from its own result, and modifier '%s' (%s) after it "
                                    "changes the vertices: move '%s' below the Armature modifier, or keep Blender's "
@@ -170,6 +183,13 @@ def plan(obj, arm, mod=None, arm_mod=None, render=False, facts=None):
                                                           m.type, p.moved_by))
         p.readback = True
     p.output = AFFINE if (p.skin_input == STACK or p.mix != native.MIX_MASK) else ABSOLUTE
+    if p.output == AFFINE and output.needs_helper(obj):
+        why = ("a Multi Modifier mix" if p.mix != native.MIX_MASK else "shape keys with %s" % (
+            "bone envelopes" if p.use_envelopes else "envelope weights" if p.multiply else "B-Bones")
+            if p.moved_by == SHAPE_KEYS else "modifier '%s' before the skinning" % p.moved_by)
+        raise SkinlabError("mesh '%s' is linked or shared by several objects, so Skinlab keeps its result on a "
+                           "helper object, which does not do %s yet: keep Blender's Armature modifier"
+                           % (obj.data.name, why))
     p.key = (p.skin_input, p.output, p.mix, p.mask_group, p.invert, p.use_groups, p.use_envelopes, p.multiply,
              p.by_position, p.moved_by, p.readback)
     return p

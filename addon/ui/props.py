@@ -19,6 +19,11 @@ METHOD_ITEMS = (
 )
 
 
+# Settings kept by a library override (a linked character's override stores them, and gets them back on reload and
+# resync).
+_OVERRIDE = {'LIBRARY_OVERRIDABLE'}
+
+
 def _retag(self, context):
     # The blend settings change the bind: tag the object so that the depsgraph handler re-deforms it.
     self.id_data.update_tag()
@@ -37,22 +42,42 @@ def _status_value(attr, default, part="status"):
 
 class SkinlabObjectSettings(bpy.types.PropertyGroup):
     method: bpy.props.EnumProperty(name="Method", items=METHOD_ITEMS, default='DQS',
-                                   description="How the bones' motions are blended at a vertex")
+                                   description="How the bones' motions are blended at a vertex", override=_OVERRIDE)
+    dq_sign: bpy.props.EnumProperty(
+        name="Sign Rule", default='BLENDER', update=_retag, override=_OVERRIDE,
+        items=(("BLENDER", "Blender's", "As Preserve Volume: each bone's sign against the sum so far, in the order "
+                "of the vertex's groups (the result then matches Blender's on every rig)"),
+               ("STRONGEST", "Strongest Influence", "Each bone's sign against the vertex's strongest bone: the "
+                "result does not depend on the order of the vertex groups (differs from Blender's where a vertex's "
+                "bones turn more than 180 degrees apart)")),
+        description="How Dual Quaternion, Blend and COR choose each bone's quaternion sign at a vertex")
     armature: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object, poll=_poll_armature,
-                                        description="The armature whose pose deforms this mesh")
+                                        description="The armature whose pose deforms this mesh", override=_OVERRIDE)
     blend_group: bpy.props.StringProperty(
         name="Blend Group", update=_retag,
         description="Blend method: vertex group of the per-vertex mix, 0 = Linear Blend, 1 = Dual Quaternion (a "
-        "vertex outside the group reads 0); empty or missing: Blend Factor for all")
+        "vertex outside the group reads 0); empty or missing: Blend Factor for all", override=_OVERRIDE)
     blend_factor: bpy.props.FloatProperty(
         name="Blend Factor", min=0.0, max=1.0, default=0.5, subtype='FACTOR', update=_retag,
         description="Blend method without a Blend Group: the mix for every vertex, 0 = Linear Blend, "
-        "1 = Dual Quaternion")
+        "1 = Dual Quaternion", override=_OVERRIDE)
     # The Armature modifier Skinlab stands in for, and its visibility before Skinlab turned it off.
-    armature_modifier: bpy.props.StringProperty(name="Armature Modifier", options={'HIDDEN'})
-    saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
-    saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'})
-    saved_object: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'})
+    armature_modifier: bpy.props.StringProperty(name="Armature Modifier", options={'HIDDEN'}, override=_OVERRIDE)
+    # What finds that modifier again when it is renamed: its persistent id (4.2+), else its place in the stack.
+    armature_modifier_uid: bpy.props.IntProperty(options={'HIDDEN'}, override=_OVERRIDE)
+    armature_modifier_index: bpy.props.IntProperty(default=-1, options={'HIDDEN'}, override=_OVERRIDE)
+    # A file written with Skinlab hands the pose over to Blender's Armature modifier (so that it opens animated
+    # where the add-on is not installed): handed_over marks it, live_show_* keep Skinlab's own visibility, detached
+    # whether the Armature modifier's armature was cleared (the add-on takes it all back when it opens the file).
+    handed_over: bpy.props.BoolProperty(options={'HIDDEN'}, override=_OVERRIDE)
+    live_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
+    live_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
+    detached: bpy.props.BoolProperty(options={'HIDDEN'}, override=_OVERRIDE)
+    saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
+    saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
+    saved_object: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'}, override=_OVERRIDE)
+    # The local object whose mesh holds the result when this object's mesh is linked (library overrides).
+    helper: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'}, override=_OVERRIDE)
 
     # Read-only status, from the object's Skin in this session.
     status: bpy.props.StringProperty(name="Status", get=_status_value("text", "Not bound yet"))
@@ -110,12 +135,16 @@ _CLASSES = (SkinlabObjectSettings, SkinlabPreferences)
 def register():
     for cls in _CLASSES:
         bpy.utils.register_class(cls)
-    bpy.types.Object.skinlab = bpy.props.PointerProperty(type=SkinlabObjectSettings)
+    bpy.types.Object.skinlab = bpy.props.PointerProperty(type=SkinlabObjectSettings, override=_OVERRIDE)
+    # Render > Lock Interface as it was before Skinlab's first Add in the scene (-1: Skinlab changed nothing); the
+    # last Remove gives it back.
+    bpy.types.Scene.skinlab_lock_interface_was = bpy.props.IntProperty(default=-1, options={'HIDDEN'})
     prefs = preferences()
     native.set_threads(prefs.threads if prefs is not None else 0)
 
 
 def unregister():
+    del bpy.types.Scene.skinlab_lock_interface_was
     del bpy.types.Object.skinlab
     for cls in reversed(_CLASSES):
         bpy.utils.unregister_class(cls)

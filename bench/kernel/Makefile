@@ -11,7 +11,7 @@ WARN := -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wsign-conversion
         -Wmissing-prototypes -Wcast-qual -Wvla -Wformat=2 -Wundef
 CFLAGS ?= -O2 -g
 ALL_CFLAGS := -std=c11 $(CFLAGS) $(WARN) -I$(REPO)/csrc/include -pthread
-SRCS := main.c mesh.c stream.c check.c
+SRCS := main.c mesh.c stream.c check.c cpu.c
 OBJS := $(SRCS:%.c=$(OBJ)/%.o)
 # bench_methods (BLEND, COR and the COR precompute): its own main, the shared mesh and stream code.
 METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
@@ -19,10 +19,12 @@ METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
 FLAGS_OBJS := $(OBJ)/flags.o $(OBJ)/mesh.o
 # bench_instr (one case under callgrind; bench/run.sh instructions): needs valgrind's headers, so not in `all`
 INSTR_OBJS := $(OBJ)/instr.o $(OBJ)/mesh.o
+# bench_shapes (shape keys mixed, then skinned, against the same skin without keys).
+SHAPES_OBJS := $(OBJ)/shapes.o $(OBJ)/mesh.o $(OBJ)/cpu.o
 
 .PHONY: all objects clean FORCE
-all: $(OUT)/bench_kernel $(OUT)/bench_methods $(OUT)/bench_flags
-objects: $(OBJS) $(OBJ)/methods.o $(OBJ)/flags.o
+all: $(OUT)/bench_kernel $(OUT)/bench_methods $(OUT)/bench_flags $(OUT)/bench_shapes
+objects: $(OBJS) $(OBJ)/methods.o $(OBJ)/flags.o $(OBJ)/shapes.o
 
 $(OBJ)/%.o: %.c bench.h $(REPO)/csrc/include/skinlab.h | $(OBJ)
 	$(CC) $(ALL_CFLAGS) -DBENCH_CFLAGS='"$(CC) $(ALL_CFLAGS)"' -c $< -o $@
@@ -39,6 +41,8 @@ $(OUT)/bench_flags: $(FLAGS_OBJS) $(LIBDIR)/libskinlab.so FORCE
 
 $(OUT)/bench_instr: $(INSTR_OBJS) $(LIBDIR)/libskinlab.so FORCE
 	$(CC) $(ALL_CFLAGS) -o $@ $(INSTR_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
+$(OUT)/bench_shapes: $(SHAPES_OBJS) $(LIBDIR)/libskinlab.so FORCE
+	$(CC) $(ALL_CFLAGS) -o $@ $(SHAPES_OBJS) -L$(LIBDIR) -lskinlab -Wl,-rpath,$(LIBDIR) -lm
 
 $(OBJ):
 	mkdir -p $@

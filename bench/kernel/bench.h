@@ -58,6 +58,11 @@ typedef struct bench_check {
 bench_check bench_check_deform(const bench_mesh *mesh, int method, const float *matrices, const float *positions,
                                const float *normals, size_t n_samples);
 
+/* The CPU's model name and its SIMD flags that matter to the kernels, as /proc/cpuinfo lists them ("unknown" and
+ * "" elsewhere). */
+void bench_cpu_model(char *out, size_t size);
+void bench_cpu_flags(char *out, size_t size);
+
 double bench_now(void); /* seconds, monotonic */
 /* CPU seconds of the calling thread: where the timed work runs on that thread alone (1-thread contexts, the 1-thread
  * stream), time the machine gave to other processes is not counted. */

@@ -176,50 +176,6 @@ static options parse_args(int argc, char **argv)
     return o;
 }
 
-static void cpu_model(char *out, size_t size)
-{
-    snprintf(out, size, "unknown");
-    FILE *f = fopen("/proc/cpuinfo", "r");
-    if (!f)
-        return;
-    char line[512];
-    while (fgets(line, sizeof line, f)) {
-        if (!strncmp(line, "model name", 10)) {
-            char *c = strchr(line, ':');
-            if (c) {
-                c += strspn(c + 1, " \t") + 1;
-                c[strcspn(c, "\n")] = 0;
-                snprintf(out, size, "%s", c);
-            }
-            break;
-        }
-    }
-    fclose(f);
-}
-
-/* The SIMD flags that matter to the kernels, as /proc/cpuinfo lists them. */
-static void cpu_flags(char *out, size_t size)
-{
-    static const char *const wanted[] = {"sse4_2", "avx", "avx2", "fma", "avx512f"};
-    static char line[16384];
-    out[0] = 0;
-    FILE *f = fopen("/proc/cpuinfo", "r");
-    if (!f)
-        return;
-    while (fgets(line, sizeof line, f) && strncmp(line, "flags", 5))
-        ;
-    fclose(f);
-    line[strcspn(line, "\n")] = ' '; /* each flag, the last one too, is followed by a space */
-    for (size_t i = 0; i < sizeof wanted / sizeof wanted[0]; i++) {
-        char key[32];
-        snprintf(key, sizeof key, " %s ", wanted[i]);
-        if (!strncmp(line, "flags", 5) && strstr(line, key)) {
-            size_t len = strlen(out);
-            snprintf(out + len, size - len, "%s%s", len ? " " : "", wanted[i]);
-        }
-    }
-}
-
 static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out, skl_bind **out_strongest)
 {
     const bench_mesh *m = &mi->mesh;
@@ -730,8 +686,8 @@ int main(int argc, char **argv)
         return 1;
     }
     char cpu[256], flags[128], date[32], path[1024];
-    cpu_model(cpu, sizeof cpu);
-    cpu_flags(flags, sizeof flags);
+    bench_cpu_model(cpu, sizeof cpu);
+    bench_cpu_flags(flags, sizeof flags);
     if (getloadavg(g_load, 1) != 1)
         g_load[0] = -1.0;
     time_t now = time(NULL);

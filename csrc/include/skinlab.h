@@ -52,6 +52,8 @@ extern "C" {
 #define SKL_MAX_BONES 65535u
 /* A vertex whose weight sum is at or below this stays at rest (Blender's Armature modifier does the same). */
 #define SKL_MIN_WEIGHT_SUM 1.0e-4f
+/* Most keys a set of shape keys may have (skl_shapes_create). */
+#define SKL_MAX_SHAPE_KEYS 65535u
 
 typedef enum skl_result {
     SKL_OK = 0,
@@ -106,6 +108,7 @@ typedef enum skl_method {
 
 typedef struct skl_context skl_context;
 typedef struct skl_bind skl_bind;
+typedef struct skl_shapes skl_shapes;
 
 /* skl_bind_options.layout: the struct includes the fields after bone_rest. */
 #define SKL_BIND_OPTIONS_LAYOUT_2 2u
@@ -167,7 +170,7 @@ typedef struct skl_bind_options {
 
 /* Returns SKL_ABI_VERSION of the library actually loaded; a binding checks it before any other call. ABI 3 added
  * SKL_ERR_ALIGNMENT and skl_bind_options.dq_sign (Blender's sign rule by default: DQS results move where a vertex's
- * bones are more than 180 degrees apart). */
+ * bones are more than 180 degrees apart), shape keys (skl_shapes_*, skl_deform_shapes) and skl_deform_positions. */
 SKL_API uint32_t skl_abi_version(void);
 
 /* Returns a static, NUL-terminated English message for a result code (never NULL; unknown codes get one too). */
@@ -338,6 +341,59 @@ SKL_API int32_t skl_deform_batch(skl_context *ctx, skl_batch_item *items, size_t
 SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const float *const *groups,
                                      const uint32_t *group_bone, size_t n_bones, uint32_t *out_offsets,
                                      uint32_t *out_bones, float *out_weights, size_t capacity, size_t *out_count);
+/* Deforms other positions than the bind's rest by one pose: a shape-key mix (skl_shapes_mix), or a mesh as other
+ * deformers leave it. Everything but the input is the bind's: its weights, and for COR its centres (made from its
+ * rest). Reads: positions[3*n_vertices] (finite, magnitude <= SKL_MAX_ABS_VALUE), bone_matrices[12*n_bones].
+ * Writes: out_positions[3*n_vertices]; it may be positions itself (the input is read before anything is written).
+ * Sizes and errors as skl_deform; a bad input position is SKL_ERR_NOT_FINITE or SKL_ERR_OUT_OF_RANGE. */
+SKL_API int32_t skl_deform_positions(skl_context *ctx, const skl_bind *bind, int32_t method,
+                                     const float *bone_matrices, size_t n_bones, const float *positions,
+                                     float *out_positions, size_t n_vertices);
+
+/* Relative shape keys, mixed as Blender mixes them (key_evaluate_relative): start from the basis, then for each key
+ * in order whose value is not 0, p -= (w * value) * (reference - key), w the key's vertex-group weight of the vertex.
+ * Each key keeps only the vertices where it differs from its reference (and w is not 0), so a key costs in
+ * proportion to the vertices it moves, and a key at 0 costs nothing.
+ *
+ * Creates a set of n_keys keys over n_vertices vertices, each key empty (moving nothing) until skl_shapes_set_key.
+ * Reads: basis[3*n_vertices] (the positions before any key; copied). Sizes: 1 <= n_vertices <= 2^31-1,
+ * n_keys <= SKL_MAX_SHAPE_KEYS. Writes *out_shapes (NULL on error). */
+SKL_API int32_t skl_shapes_create(size_t n_vertices, const float *basis, size_t n_keys, skl_shapes **out_shapes);
+
+/* Frees a set of shape keys. NULL is a no-op. */
+SKL_API void skl_shapes_destroy(skl_shapes *shapes);
+
+/* Set facts; all return 0 for a NULL set. skl_shapes_key_vertices: the vertices key moves (0 for a key past the
+ * end). */
+SKL_API size_t skl_shapes_vertex_count(const skl_shapes *shapes);
+SKL_API size_t skl_shapes_key_count(const skl_shapes *shapes);
+SKL_API size_t skl_shapes_key_vertices(const skl_shapes *shapes, size_t key);
+
+/* Stores key number `key` (< the set's n_keys) as its difference from its reference key, replacing what it held.
+ * Reads: positions[3*n_vertices] (the key's own positions) and reference[3*n_vertices] (its relative key's; the
+ * basis for most keys), both finite with magnitude <= SKL_MAX_ABS_VALUE; weights[n_vertices] (the key's vertex
+ * group, each finite in [0, 1]) or NULL for none. Keeps each vertex whose three differences are not all 0 and
+ * whose weight is not 0. n_vertices must equal the set's. On error the key keeps what it held. */
+SKL_API int32_t skl_shapes_set_key(skl_shapes *shapes, size_t key, const float *positions, const float *reference,
+                                   const float *weights, size_t n_vertices);
+
+/* Mixes the keys with one value a key into out_positions[3*n_vertices] (the basis moved by every key).
+ * Reads: values[n_keys] (n_keys must equal the set's; finite, magnitude <= SKL_MAX_ABS_VALUE; a muted key reads
+ * 0). The result may exceed SKL_MAX_ABS_VALUE for extreme values, which skl_deform_positions then refuses. Runs on
+ * ctx's threads (SKL_ERR_BUSY as skl_deform); results bitwise identical whatever the thread count. */
+SKL_API int32_t skl_shapes_mix(skl_context *ctx, const skl_shapes *shapes, const float *values, size_t n_keys,
+                               float *out_positions, size_t n_vertices);
+
+/* Deforms the shape-key mix of shapes (as skl_shapes_mix with values) by one pose, in one call: what
+ * skl_shapes_mix followed by skl_deform_positions computes, to the bit, without the mix passing through the caller.
+ * The set keeps its last mix in the layout the kernels read, and the next call only puts the basis back under the
+ * keys it applied and applies the new values, range by range just before the kernel skins that range: a key at 0
+ * costs nothing, and vertices no key moves cost nothing beyond the skinning. So a set is used by one call at a time
+ * (as skl_bind_compute_cor for a bind). n_vertices must equal the bind's and the set's, n_keys the set's. Errors as
+ * those two calls; a mix that passes SKL_MAX_ABS_VALUE is SKL_ERR_OUT_OF_RANGE (nothing written). */
+SKL_API int32_t skl_deform_shapes(skl_context *ctx, const skl_bind *bind, int32_t method, const float *bone_matrices,
+                                  size_t n_bones, skl_shapes *shapes, const float *values, size_t n_keys,
+                                  float *out_positions, size_t n_vertices);
 
 /* ---- The Armature modifier around the skinning (stack.c) ----
  * Blender's Armature modifier skins the positions that come into it (after the shape keys and the modifiers before

@@ -87,6 +87,7 @@ SKL_API void skl_context_destroy(skl_context *ctx)
     skl_pool_stop(&ctx->pool);
     skl_mutex_destroy(&ctx->call_lock);
     free_tables(ctx);
+    free(ctx->scratch_pos);
     free(ctx);
 }
 

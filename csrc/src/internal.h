@@ -170,6 +170,8 @@ struct skl_context {
     size_t batch_tab_cap; /* bytes */
     void *batch_work;
     size_t batch_work_cap; /* bytes */
+    float *scratch_pos;   /* shapes.c: an input to deform, padded as a bind's rest_pos; grown on demand */
+    size_t scratch_floats;
 };
 
 /* context.c: skl_deform with ctx's call lock already held (stack.c runs it on copies of a bind whose rest is

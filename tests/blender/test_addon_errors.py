@@ -183,33 +183,44 @@ class ErrorTest(unittest.TestCase):
         self.assertFalse(skinlab.status(self.obj)["error"])
         self.assertMatches('DQS', "after the NaN went away")
 
-    def test_shape_keys(self):
+    def test_absolute_shape_keys(self):
+        # Relative keys are skinned (test_shape_keys.py); absolute ones (Relative off) are refused, before and
+        # after Add.
         self.obj.shape_key_add(name="Basis")
-        with self.assertRaisesRegex(SkinlabError, "shape keys"):
+        self.obj.shape_key_add(name="Key 1")
+        self.obj.data.shape_keys.use_relative = False
+        with self.assertRaisesRegex(SkinlabError, "absolute shape keys"):
             skinlab.add(self.obj)
         self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
-        self.obj.shape_key_clear()
+        self.obj.data.shape_keys.use_relative = True
         skinlab.add(self.obj)
-        self.obj.shape_key_add(name="Basis")
+        self.obj.data.shape_keys.use_relative = False
         bpy.context.scene.frame_set(3)
-        self.assertStatusError("shape keys")
+        self.assertStatusError("absolute shape keys")
 
     def test_linked_duplicates(self):
+        # Objects sharing a mesh are posed each as its own object, as Blender's modifiers do it: each keeps its
+        # result on a helper object of its own.
         twin = self.obj.copy()  # shares the mesh
         bpy.context.scene.collection.objects.link(twin)
         skinlab.add(self.obj, method='LBS')
-        # Same armature, method and placement: both pose the shared mesh alike.
-        skinlab.add(twin, method='LBS')
-        self.assertFalse(skinlab.status(twin)["error"])
-        self.assertMatches('LBS', "shared mesh, users agree")
-        # A different method: refused, and the update reports it.
-        with self.assertRaisesRegex(SkinlabError, "shared"):
-            skinlab.add(twin, method='DQS')
+        skinlab.add(twin, method='DQS')
         twin.location.x += 1.0
         bpy.context.view_layer.update()
+        self.assertNotEqual(self.obj.skinlab.helper, twin.skinlab.helper)
+        self.assertMatches('LBS', "shared mesh, first user")
         st = skinlab.status(twin)
-        self.assertTrue(st["error"])
-        self.assertIn("Make Single User", st["status"])
+        self.assertFalse(st["error"], st["status"])
+        ref = rig.blender_reference(twin, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(twin), ref) / self.diag, rig.TOL['DQS'])
+        # A copy of a skinned object (Duplicate Linked after Add) makes its own helper too.
+        third = twin.copy()
+        bpy.context.scene.collection.objects.link(third)
+        third.location.y += 1.0
+        bpy.context.view_layer.update()
+        self.assertNotEqual(third.skinlab.helper, twin.skinlab.helper)
+        ref = rig.blender_reference(third, 'DQS')
+        self.assertLessEqual(rig.max_error(rig.evaluated(third), ref) / self.diag, rig.TOL['DQS'])
 
     def test_bbone_segments_are_skinned_by_segment(self):
         # B-Bones deform by segment now (bbone.py; test_bbone*.py compare them with Blender): no warning, and the

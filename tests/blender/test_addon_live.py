@@ -128,13 +128,17 @@ class LiveTest(unittest.TestCase):
         self.assertMatches('LBS', "frame 20 after redo")
 
     def test_opens_in_a_blender_that_never_had_it(self):
-        # A fresh Blender with factory settings (no Skinlab anywhere) opens the file: no traceback, the last pose.
+        # A fresh Blender with factory settings (no Skinlab anywhere) opens the file: no traceback, and the file,
+        # written with Blender's own Armature modifier showing (output.hand_over), is skinned by it, animated.
         import json
         import subprocess
         obj, _ = objects()
         skinlab.add(obj, method='DQS')
         bpy.context.scene.frame_set(10)
-        last = self.assertMatches('DQS', "before saving")
+        self.assertMatches('DQS', "before saving")
+        bpy.context.scene.frame_set(20)
+        want = rig.blender_reference(obj, 'LBS')  # the Armature modifier as set: Preserve Volume off
+        bpy.context.scene.frame_set(10)
         path = os.path.join(common.SCRATCH, "addon_live_fresh_%d.blend" % os.getpid())
         bpy.ops.wm.save_as_mainfile(filepath=path)
         self.addCleanup(os.remove, path)
@@ -151,14 +155,14 @@ class LiveTest(unittest.TestCase):
         self.assertIn("SKINLAB_LOADED False", p.stdout)
         line = [l for l in p.stdout.splitlines() if l.startswith("POSITIONS ")][0]
         got = json.loads(line[len("POSITIONS "):])
-        self.assertLess(rig.max_error(got, last) / self.diag, 1e-6)  # frame 10's pose, written before saving
+        self.assertLess(rig.max_error(got, want) / self.diag, 1e-6)  # frame 20 as Blender's modifier skins it
         self.assertGreater(rig.max_error(got, self.rest) / self.diag, 0.05)
 
     def test_opens_without_the_addon(self):
         obj, _ = objects()
         skinlab.add(obj, method='DQS')
         bpy.context.scene.frame_set(20)
-        last = self.assertMatches('DQS', "before saving")
+        self.assertMatches('DQS', "before saving")
         path = os.path.join(common.SCRATCH, "addon_live_no_addon_%d.blend" % os.getpid())
         bpy.ops.wm.save_as_mainfile(filepath=path)
         self.addCleanup(os.remove, path)
@@ -167,12 +171,17 @@ class LiveTest(unittest.TestCase):
             self.assertFalse(hasattr(bpy.types.Object, "skinlab"))
             bpy.ops.wm.open_mainfile(filepath=path)
             obj, _ = objects()
+            # Written with Blender's own Armature modifier showing (output.hand_over): it skins the file, animated,
+            # with its own settings (Preserve Volume off here), and Skinlab's modifier is off.
+            self.assertFalse(obj.modifiers["Skinlab"].show_viewport)
             got = rig.evaluated(obj)
-            self.assertLess(rig.max_error(got, last) / self.diag, 1e-6)  # the last written pose, not zeros
+            self.assertLess(rig.max_error(got, rig.blender_reference(obj, 'LBS')) / self.diag, 1e-6)
             self.assertGreater(rig.max_error(got, self.rest) / self.diag, 0.05)
             self.assertEqual(rig.rest(obj), self.rest)  # the mesh's own coordinates are untouched
-            bpy.context.scene.frame_set(10)  # no handler, no traceback: still the last pose
-            self.assertLess(rig.max_error(rig.evaluated(obj), last) / self.diag, 1e-6)
+            bpy.context.scene.frame_set(10)  # no handler, no traceback: Blender's modifier follows the frame
+            at10 = rig.evaluated(obj)
+            self.assertLess(rig.max_error(at10, rig.blender_reference(obj, 'LBS')) / self.diag, 1e-6)
+            self.assertGreater(rig.max_error(at10, got) / self.diag, 0.05)
         finally:
             common.enable_addon()
         # With the add-on back, the next frame change deforms again.

@@ -45,9 +45,9 @@ class Live(unittest.TestCase):
         orig, orig_update = skin_cls.deform, skin_cls.update
         mode = ['VIEWPORT']
 
-        def counting(skin, obj, method, matrices, out=None):
+        def counting(skin, obj, method, matrices, *args, **kw):
             (self.in_render if mode[0] == 'RENDER' else self.calls).append(method)
-            return orig(skin, obj, method, matrices, out)
+            return orig(skin, obj, method, matrices, *args, **kw)
 
         def update(skin, obj, depsgraph, *args, **kw):
             mode[0] = getattr(depsgraph, 'mode', 'VIEWPORT')

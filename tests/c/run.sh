@@ -51,6 +51,14 @@ run_plain() {
     check_summary "$OUT/batch-$level.log"
     tail -n 1 "$OUT/batch-$level.log"
   done
+  echo "== C tests of shape keys and skl_deform_positions (plain, then SKINLAB_SIMD=avx2 and scalar)"
+  build/tests/test_shapes 2>&1 | tee "$OUT/shapes.log"
+  check_summary "$OUT/shapes.log"
+  for level in avx2 scalar; do
+    SKINLAB_SIMD=$level build/tests/test_shapes > "$OUT/shapes-$level.log" 2>&1 || { cat "$OUT/shapes-$level.log"; return 1; }
+    check_summary "$OUT/shapes-$level.log"
+    tail -n 1 "$OUT/shapes-$level.log"
+  done
   echo "== C tests of the Armature modifier's stack (plain, then SKINLAB_SIMD=avx2 and scalar)"
   build/tests/test_stack 2>&1 | tee "$OUT/stack.log"
   check_summary "$OUT/stack.log"
@@ -80,6 +88,10 @@ run_asan() {
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     build/tests/test_stack_asan 2>&1 | tee "$OUT/stack-asan.log"
   check_summary "$OUT/stack-asan.log"
+  ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+    build/tests/test_shapes_asan 2>&1 | tee "$OUT/shapes-asan.log"
+  check_summary "$OUT/shapes-asan.log"
 }
 
 run_valgrind() {
@@ -97,6 +109,9 @@ run_valgrind() {
   valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
     build/tests/test_stack 2>&1 | tee "$OUT/stack-valgrind.log"
   check_summary "$OUT/stack-valgrind.log"
+  valgrind -q --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+    build/tests/test_shapes 2>&1 | tee "$OUT/shapes-valgrind.log"
+  check_summary "$OUT/shapes-valgrind.log"
 }
 
 # One test program of another platform at its default SIMD level and with SKINLAB_SIMD=scalar: "$1" names the
@@ -119,17 +134,17 @@ run_cross() {
   make -s -C csrc -j2 lib test dist-linux-x64 dist-test-linux-arm64 dist-test-windows-x64
   local prog
   # The host's test programs against the glibc-2.28 build (LD_LIBRARY_PATH comes before their RUNPATH).
-  for prog in test_skinlab test_methods test_batch; do
+  for prog in test_skinlab test_methods test_batch test_shapes; do
     run_levels linux-x64 env LD_LIBRARY_PATH=build/dist/linux-x64 "build/tests/$prog" || return 1
   done
   # qemu-user runs the arm64 programs with Debian's arm64 libc as their root.
-  for prog in test_skinlab test_methods test_batch; do
+  for prog in test_skinlab test_methods test_batch test_shapes; do
     run_levels linux-arm64 qemu-aarch64 -L /usr/aarch64-linux-gnu "build/dist/linux-arm64/tests/$prog" || return 1
   done
   # wine: a prefix of our own in build/ (made on first use, about 30 s); skinlab.dll sits beside the programs.
   export WINEPREFIX="$PWD/build/wine" WINEDEBUG=-all WINEDLLOVERRIDES="mscoree,mshtml="
   [ -f "$WINEPREFIX/system.reg" ] || wineboot -i > "$OUT/wineboot.log" 2>&1 || { cat "$OUT/wineboot.log"; return 1; }
-  for prog in test_skinlab test_methods test_batch; do
+  for prog in test_skinlab test_methods test_batch test_shapes; do
     run_levels windows-x64 wine "build/dist/windows-x64/tests/$prog.exe" || return 1
   done
   # The linux-x64 library on Debian 11 (glibc 2.31, older than the 2.34 a plain build on Debian 12 needs), with the

@@ -241,6 +241,40 @@ class BindingTest(unittest.TestCase):
             bind.deform(native.Context(1), 7, array('f', identity() * 2))
         self.assertEqual(cm.exception.code, 8)
 
+    def test_shapes_mix_known_answer(self):
+        ctx = native.Context(1)
+        basis = array('f', [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0])
+        up = array('f', [0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 2.0, 0.0, 0.0])     # moves vertex 1 up by 1
+        side = array('f', [0.0, 0.0, 2.0, 1.0, 1.0, 0.0, 2.0, 0.0, 2.0])   # relative to up: moves 0 and 2 by z 2
+        shapes = native.Shapes(basis, 2)
+        self.assertEqual(shapes.set_key(0, up, basis), 1)
+        self.assertEqual(shapes.set_key(1, side, up, weights=array('f', [1.0, 0.0, 0.5])), 2)
+        out = shapes.mix(ctx, array('f', [0.5, 2.0]))
+        self.assertClose(out, [0.0, 0.0, 4.0, 1.0, 0.5, 0.0, 2.0, 0.0, 2.0])
+        with self.assertRaises(native.SkinlabError):
+            shapes.mix(ctx, array('f', [0.5]))  # one value for two keys
+        with self.assertRaises(native.SkinlabError):
+            shapes.set_key(2, up, basis)
+        with self.assertRaises(native.SkinlabError) as cm:
+            shapes.set_key(0, up, basis, weights=array('f', [2.0, 0.0, 0.0]))  # a weight above 1
+        self.assertIn(native.result_string(cm.exception.code), str(cm.exception))
+        self.assertEqual(list(native.Shapes(basis, 0).mix(ctx, array('f'))), list(basis))
+
+    def test_deform_positions(self):
+        ctx = native.Context(1)
+        bind, rest = small_bind()
+        mats = array('f', translation(1.0, 0.0, 0.0) + translation(0.0, 2.0, 0.0))
+        moved = array('f', [x + 0.25 for x in rest])
+        got = bind.deform(ctx, 'LBS', mats, positions=moved)
+        want = bind.deform(ctx, 'LBS', mats)
+        self.assertClose(got, [w + 0.25 for w in want])  # pure translations: the input's offset carries over
+        with self.assertRaises(native.SkinlabError):
+            bind.deform(ctx, 'LBS', mats, positions=array('f', [0.0] * 3))  # one vertex for five
+        moved[4] = float("nan")
+        with self.assertRaises(native.SkinlabError) as cm:
+            bind.deform(ctx, 'LBS', mats, positions=moved)
+        self.assertEqual(cm.exception.code, 5)
+
     def test_sizes_checked_before_c(self):
         bind, rest = small_bind()
         ctx = native.Context(1)
