@@ -157,7 +157,7 @@ class Skin:
         """Make the bind valid for obj (original object) skinned by arm (original armature); returns self.
 
         mesh_eval / arm_eval: the evaluated objects whose transforms place the bones (defaults: the originals)."""
-        check_mesh(obj, self.plan.use_envelopes)
+        check_mesh(obj, self.plan.groups_optional)
         self._posed = (mesh_eval or obj, arm_eval or arm)  # for an error's message (diagnose.py)
         token = identity(obj)
         if token != self.token:
@@ -260,6 +260,8 @@ class Skin:
         if p.mix != native.MIX_MASK:
             first = self.input_positions(obj, depsgraph or self.depsgraph, state)
         to_mesh = mathutil.matrix34(self.space.to_mesh) if self.space.to_mesh is not None else None
+        if self.maps is not None and len(self.maps[0]) != 3 * self.bind.vertex_count:
+            self.maps = None  # the vertex count changed (Edit Mode): new buffers
         self.maps = self.bind.deform_affine(native.context(), method, matrices, mask=self.mask, mix=p.mix,
                                             first=first, to_mesh=to_mesh, outs=self.maps)
         return self.maps
@@ -278,7 +280,7 @@ class Skin:
         if method != 'LBS' and not self.inputs.ordered:
             # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py).
             # (Envelope weights come from inputs read in vertex order already: see _read_inputs.)
-            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.use_envelopes)
+            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.groups_optional)
             self._make_bind(obj, keep_rest=True)
         if method == 'BLEND' and not self.blend.in_bind:
             # First BLEND on a bind made without the blend options (deform(method='BLEND') on another method's
@@ -488,11 +490,11 @@ class Skin:
                 sig = signature(obj, arm)
         rebind = keys = False
         if sig != self.signature or self.inputs is None:
-            self.inputs = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
+            self.inputs = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.groups_optional)
             self.signature = sig
             rebind = keys = True
         elif WEIGHTS in self.stale:
-            new = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.use_envelopes)
+            new = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.groups_optional)
             self.cor.check = True
             keys = True
             if new != self.inputs:

@@ -73,8 +73,14 @@ class Plan:
 
     @property
     def envelopes(self):
-        """True when skl_envelope_weights makes the bind's weights (envelopes, or a bone that multiplies)."""
-        return self.use_envelopes or bool(self.multiply)
+        """True when skl_envelope_weights makes the bind's weights: envelopes, a bone that multiplies, or vertex
+        groups off (with envelopes off too, every vertex then keeps what comes in, as in Blender)."""
+        return self.use_envelopes or bool(self.multiply) or not self.use_groups
+
+    @property
+    def groups_optional(self):
+        """The mesh needs no vertex group of a bone: the modifier does not read them, or envelopes stand in."""
+        return self.use_envelopes or not self.use_groups
 
     def why_affine(self):
         """Why skinlab.deform() has no result yet for this stack: what comes into Skinlab's modifier is read from
@@ -198,14 +204,12 @@ def plan(obj, arm, mod=None, arm_mod=None, render=False, facts=None):
 def _options(p, obj, facts, stood, mod, mods, end, moved, render):
     """Fill p from the stood-in Armature modifier's own options and its neighbours."""
     p.use_groups, p.use_envelopes = stood.use_vertex_groups, stood.use_bone_envelopes
-    if not p.use_groups and not p.use_envelopes:
-        raise SkinlabError("Armature modifier '%s' binds to neither vertex groups nor bone envelopes, so it deforms "
-                           "nothing: turn one on" % stood.name)
     if stood.vertex_group and obj.vertex_groups.get(stood.vertex_group) is not None:
         p.mask_group, p.invert = stood.vertex_group, stood.invert_vertex_group
     if p.use_groups and facts.multiply:
         p.multiply = tuple(name for name in facts.multiply if obj.vertex_groups.get(name) is not None)
-    p.by_position = p.envelopes or facts.bbones
+    # With neither vertex groups nor envelopes every weight is 0 wherever a vertex is: nothing to measure.
+    p.by_position = p.use_envelopes or bool(p.multiply) or (facts.bbones and p.use_groups)
     # The Armature modifier right after this one (past Skinlab's) with Multi Modifier would mix with what comes
     # into this one, which only an Armature modifier in this place hands on.
     for m in mods[end + 1:]:

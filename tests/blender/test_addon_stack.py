@@ -80,11 +80,12 @@ class StackTest(unittest.TestCase):
 
     def test_armature_modifier_options(self):
         arm_mod = self.obj.modifiers["Armature"]
-        # Neither vertex groups nor envelopes: Blender's modifier deforms nothing; Skinlab says so.
+        # Neither vertex groups nor envelopes: Blender's modifier deforms nothing, nor does Skinlab.
         arm_mod.use_vertex_groups = False
-        with self.assertRaisesRegex(SkinlabError, "neither vertex groups nor bone envelopes"):
-            skinlab.add(self.obj)
-        self.assertUntouched()
+        skinlab.add(self.obj, method='DQS')
+        self.assertMatches('DQS', "neither vertex groups nor envelopes")
+        self.assertEqual(rig.evaluated(self.obj), self.rest)
+        skinlab.remove(self.obj)
         arm_mod.use_vertex_groups = True
         skinlab.add(self.obj, method='DQS')
         self.assertMatches('DQS', "plain options")
@@ -97,14 +98,11 @@ class StackTest(unittest.TestCase):
             st = skinlab.status(self.obj)
             self.assertFalse(st["error"], "%s: %s" % (attr, st["status"]))
             self.assertMatches('DQS', "%s = %r" % (attr, value))
-        arm_mod.use_bone_envelopes = False  # neither: reported, the last pose stays
-        last = rig.evaluated(self.obj)
+        arm_mod.use_bone_envelopes = False  # neither, from here: the mesh stays where it comes in
         self.arm.pose.bones["upper"].rotation_quaternion = Quaternion((0, 1, 0), 0.5)
         bpy.context.view_layer.update()
-        st = skinlab.status(self.obj)
-        self.assertTrue(st["error"])
-        self.assertIn("deforms nothing", st["status"])
-        self.assertEqual(rig.evaluated(self.obj), last)
+        self.assertFalse(skinlab.status(self.obj)["error"])
+        self.assertMatches('DQS', "neither, after Add")
 
     def test_second_armature_modifier_before(self):
         # Another armature's modifier before the one Skinlab stands in for deforms the mesh first: Blender skins
