@@ -80,7 +80,8 @@ def helper_node_group(helper):
     """The node group of an object whose attribute lives on helper: Group Input -> Set Position (Position = Sample
     Index (Object Info (helper), Named Attribute, Index)) -> Group Output. One a helper, named after it."""
     for ng in bpy.data.node_groups:
-        if _valid_group(ng) and ng.library is None and ng.get(_HELPER_MARK) == helper.name:
+        if (ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1 and ng.library is None  # not stack.py's
+                and ng.get(_HELPER_MARK) == helper.name):
             info = ng.nodes.get("Helper")
             if info is not None and info.inputs[0].default_value == helper:
                 return ng

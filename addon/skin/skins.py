@@ -347,11 +347,10 @@ class Skin:
         back to the depsgraph handler as a geometry update of the mesh, which must not read as an edit of the rest:
         echo says so (the frame-change handler clears it, as Blender evaluates what a frame handler wrote without
         telling any handler)."""
+        mesh = output.target_mesh(obj)  # obj's own, or its helper's (a linked or shared mesh)
         if self.plan.output == stack.AFFINE:
-            mesh = obj.data  # stack.plan refuses AFFINE where the result would need a helper
             stack.write_maps(mesh, result)
         else:
-            mesh = output.target_mesh(obj)
             output.write_positions(mesh, result)
         self.echo = mesh == obj.data
 

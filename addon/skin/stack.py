@@ -25,6 +25,10 @@ rest (skl_envelope_weights, bbone.expand). With a STACK input ("readback") the A
 came in as an attribute of the evaluated mesh; each update reads it back, and when it moved the bind is made again
 at those positions (weights and B-Bone split as Blender measures them), its maps exact there. That needs the
 modifiers after Skinlab to leave the vertices as they are (deform-only ones); a Subdivision after is refused.
+
+A mesh that cannot hold the object's own result (linked from a library, as an override leaves it, or shared by
+linked duplicates) keeps the maps on the object's helper (output.py) like the positions; the AFFINE node group
+then reads them through Object Info and Sample Index.
 """
 import bpy
 
@@ -189,13 +193,6 @@ def plan(obj, arm, mod=None, arm_mod=None, render=False, facts=None):
                                                           m.type, p.moved_by))
         p.readback = True
     p.output = AFFINE if (p.skin_input == STACK or p.mix != native.MIX_MASK) else ABSOLUTE
-    if p.output == AFFINE and output.needs_helper(obj):
-        why = ("a Multi Modifier mix" if p.mix != native.MIX_MASK else "shape keys with %s" % (
-            "bone envelopes" if p.use_envelopes else "envelope weights" if p.multiply else "B-Bones")
-            if p.moved_by == SHAPE_KEYS else "modifier '%s' before the skinning" % p.moved_by)
-        raise SkinlabError("mesh '%s' is linked or shared by several objects, so Skinlab keeps its result on a "
-                           "helper object, which does not do %s yet: keep Blender's Armature modifier"
-                           % (obj.data.name, why))
     p.key = (p.skin_input, p.output, p.mix, p.mask_group, p.invert, p.use_groups, p.use_envelopes, p.multiply,
              p.by_position, p.moved_by, p.readback)
     return p
@@ -321,14 +318,21 @@ def valid_group(ng):
     return ng is not None and ng.bl_idname == 'GeometryNodeTree' and ng.get(_MARK) == 1
 
 
-def affine_node_group():
+def affine_node_group(helper=None):
     """Group Input -> Set Position (Position = x * P.x + y * P.y + z * P.z + t, P the incoming position, x y z t the
-    four attributes) -> Group Output."""
+    four attributes) -> Group Output. helper: the maps live on that helper object's mesh (obj's own mesh is linked
+    or shared: output.py), read through Object Info and Sample Index, index for index; one group a helper."""
+    mark = helper.name if helper is not None else None
     for ng in bpy.data.node_groups:
-        if valid_group(ng) and ng.library is None:
-            return ng
-    ng = bpy.data.node_groups.new(AFFINE_NODE_GROUP, 'GeometryNodeTree')
+        if valid_group(ng) and ng.library is None and ng.get(output._HELPER_MARK) == mark:
+            info = ng.nodes.get("Helper")
+            if helper is None or (info is not None and info.inputs[0].default_value == helper):
+                return ng
+    ng = bpy.data.node_groups.new(AFFINE_NODE_GROUP + ("" if helper is None else " " + helper.name),
+                                  'GeometryNodeTree')
     ng[_MARK] = 1
+    if helper is not None:
+        ng[output._HELPER_MARK] = helper.name
     output.new_geometry_socket(ng, "Geometry", 'INPUT')
     output.new_geometry_socket(ng, "Geometry", 'OUTPUT')
     if hasattr(ng, "is_modifier"):
@@ -339,18 +343,41 @@ def affine_node_group():
     pos = nodes.new('GeometryNodeInputPosition')
     sep = nodes.new('ShaderNodeSeparateXYZ')
     links.new(pos.outputs[0], sep.inputs[0])
-    attrs = []
+    if helper is not None:
+        info = nodes.new('GeometryNodeObjectInfo')
+        info.name = "Helper"
+        info.transform_space = 'ORIGINAL'
+        info.inputs[0].default_value = helper
+        index = nodes.new('GeometryNodeInputIndex')
+        info.location, index.location = (-1300, -200), (-1300, -400)
+
+    def source(socket, kind, y):
+        """socket as read here: on this mesh, or the helper's value at this point's index."""
+        if helper is None:
+            return socket
+        s = nodes.new('GeometryNodeSampleIndex')
+        s.data_type = 'FLOAT_VECTOR' if kind == 'VECTOR' else 'BOOLEAN'
+        s.domain = 'POINT'
+        s.location = (-900, y)
+        links.new(info.outputs["Geometry"], s.inputs["Geometry"])
+        links.new(socket, output._enabled_input(s, "Value", kind))
+        links.new(index.outputs[0], s.inputs["Index"])
+        return output._enabled_output(s, kind)
+
+    attrs, exists = [], None
     for k, name in enumerate(AFFINE_ATTRIBUTES):
         a = nodes.new('GeometryNodeInputNamedAttribute')
         a.data_type = 'FLOAT_VECTOR'
         a.inputs["Name"].default_value = name
-        a.location = (-700, -160 * k)
-        attrs.append(a)
-    acc = output.vector_output(attrs[3])
+        a.location = (-1100, -160 * k)
+        attrs.append(source(output.vector_output(a), 'VECTOR', -160 * k))
+        if k == 3 and "Exists" in a.outputs:  # 3.5+: points without the maps keep their position
+            exists = source(a.outputs["Exists"], 'BOOLEAN', -700)
+    acc = attrs[3]
     for k, comp in enumerate("XYZ"):
         sc = nodes.new('ShaderNodeVectorMath')
         sc.operation = 'SCALE'
-        links.new(output.vector_output(attrs[k]), sc.inputs[0])
+        links.new(attrs[k], sc.inputs[0])
         links.new(sep.outputs[comp], sc.inputs["Scale"])
         add = nodes.new('ShaderNodeVectorMath')
         add.operation = 'ADD'
@@ -369,8 +396,8 @@ def affine_node_group():
     store.location = (-250, 250)
     links.new(store.outputs["Geometry"], setpos.inputs["Geometry"])
     links.new(acc, setpos.inputs["Position"])
-    if "Exists" in attrs[3].outputs:  # 3.5+: points without the maps keep their position
-        links.new(attrs[3].outputs["Exists"], setpos.inputs["Selection"])
+    if exists is not None:
+        links.new(exists, setpos.inputs["Selection"])
     links.new(setpos.outputs["Geometry"], gout.inputs[0])
     gin.location, pos.location, sep.location, setpos.location, gout.location = ((-900, 200), (-900, 0), (-700, 200),
                                                                                  (0, 0), (200, 0))
@@ -404,14 +431,21 @@ def captured_input(obj, depsgraph):
 
 
 def use_output(obj, mod, mode):
-    """Give Skinlab's modifier the node group of the output mode (ABSOLUTE: the positions, AFFINE: the maps); back
-    to ABSOLUTE, the maps go."""
+    """Give Skinlab's modifier the node group of the output mode (ABSOLUTE: the positions, AFFINE: the maps), reading
+    obj's helper object where it has one (output.py); back to ABSOLUTE, the maps go."""
     ng = mod.node_group
-    if (mode == AFFINE) == valid_group(ng) and ng is not None and ng.library is None:
-        return  # already the group of that mode (the usual case: one look at a custom property)
-    mod.node_group = affine_node_group() if mode == AFFINE else output.node_group()
-    if mode == ABSOLUTE:
-        remove_maps(obj.data)
+    helper = output.helper_of(obj)
+    if (ng is not None and ng.library is None and (mode == AFFINE) == valid_group(ng)
+            and ng.get(output._HELPER_MARK) == (helper.name if helper is not None else None)):
+        return  # already the group of that mode (the usual case: a look at two custom properties)
+    if mode == AFFINE:
+        mod.node_group = affine_node_group(helper)
+        return
+    mod.node_group = output.helper_node_group(helper) if helper is not None else output.node_group()
+    target = output.target_mesh(obj)
+    for mesh in (obj.data,) if target == obj.data else (obj.data, target):
+        if mesh.library is None:
+            remove_maps(mesh)
 
 
 def write_maps(mesh, maps):

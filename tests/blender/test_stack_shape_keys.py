@@ -111,19 +111,16 @@ class StackWithShapeKeys(unittest.TestCase):
         self.assertIn("'Subdivision'", str(cm.exception))
         self.assertIsNone(obj.modifiers.get("Skinlab"))
 
-    def test_shared_mesh_with_a_deformer_before_refused(self):
-        # A mesh shared by two objects keeps each object's result on a helper object, which takes positions only:
-        # the affine maps a deformer before needs are refused with a message, and nothing changes.
+    def test_shared_mesh_with_a_deformer_before(self):
+        # A mesh shared by two objects keeps each object's result on a helper object: the affine maps a deformer
+        # before needs live there too (stack.py), read through Object Info and Sample Index.
         obj, arm = stackref.tube()
         twin = obj.copy()
         bpy.context.scene.collection.objects.link(twin)
         displace(obj)
-        stack = [(m.name, m.show_viewport) for m in obj.modifiers]
-        with self.assertRaises(skinlab.SkinlabError) as cm:
-            skinlab.add(obj, armature=arm)
-        self.assertIn("shared", str(cm.exception))
-        self.assertIn("'Displace'", str(cm.exception))
-        self.assertEqual([(m.name, m.show_viewport) for m in obj.modifiers], stack)
+        kb = bulge(obj)
+        self.assertEqual(twin.data, obj.data)
+        stackref.check(self, skinlab, obj, arm, "shape key, Displace before, mesh shared", setter(kb, "mute", True))
 
 
 if __name__ == "__main__":
