@@ -33,8 +33,8 @@ def add(obj, method='DQS', armature=None, prefetch=True, dq_sign=None):
 
     armature: the armature object; by default the object of obj's Armature modifier, or its armature parent. That
     Armature modifier is turned off while Skinlab stands in for it, and turned back on by remove().
-    prefetch: for LBS, read the vertex groups in bulk (skin/groups.py) rather than vertex by vertex (DQS, BLEND and
-    COR read them vertex by vertex: Blender's sign rule needs each vertex's own order of its groups).
+    prefetch: read the vertex groups in bulk (skin/groups.py) rather than vertex by vertex. (DQS, BLEND and COR
+    then read a vertex's own order of its groups, which Blender's sign rule follows, only where a pose needs it.)
     dq_sign: DQS's sign rule, 'BLENDER' (as Preserve Volume, the default) or 'STRONGEST' (order-independent);
     None keeps obj.skinlab.dq_sign."""
     obj = _mesh_object(obj)
@@ -44,7 +44,7 @@ def add(obj, method='DQS', armature=None, prefetch=True, dq_sign=None):
         if dq_sign not in native.DQ_SIGNS:
             raise SkinlabError("unknown sign rule %r: use 'BLENDER' or 'STRONGEST'" % (dq_sign,))
         obj.skinlab.dq_sign = dq_sign
-    if prefetch and plan[0] == 'LBS':
+    if prefetch:
         _prefetch([(obj, plan[1])])
     try:
         depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -137,7 +137,7 @@ def _commit(obj, plan):
 
 
 def add_many(objs, method='DQS'):
-    """add() on every object at once: (for LBS) their vertex groups read in bulk by one evaluation, every trial bind
+    """add() on every object at once: their vertex groups read in bulk by one evaluation, every trial bind
     made on one depsgraph, then every scene change, so that Blender does not evaluate the scene again between two
     objects. Returns the modifiers of the objects added; if some could not be, raises SkinlabError naming each,
     after the others were added."""
@@ -150,8 +150,7 @@ def add_many(objs, method='DQS'):
             plans.append((o, _check_add(o, method, None)))
         except SkinlabError as ex:
             errors.append(str(ex))
-    if method == 'LBS':
-        _prefetch([(o, p[1]) for o, p in plans])
+    _prefetch([(o, p[1]) for o, p in plans])
     depsgraph = bpy.context.evaluated_depsgraph_get()
     ready, mods = [], []
     try:

@@ -19,8 +19,11 @@ from collections import namedtuple
 ABI_VERSION = 3  # SKL_ABI_VERSION this binding was written against
 # LBS, DQS; BLEND: per-vertex mix of the two (bind option); COR: Optimized Centers of Rotation (Bind.compute_cor).
 METHODS = {"LBS": 0, "DQS": 1, "BLEND": 2, "COR": 3}
+ERR_INVALID_SIZE = 2
 ERR_NO_CENTERS = 14
 ERR_BATCH = 17
+ERR_ORDER_NEEDED = 18  # a lazy bind (Bind(lazy_order=True)) needs some vertices' own order: Bind.order_needed
+DQ_SIGN_BLENDER_LAZY = 2
 NO_BONE = 0xFFFFFFFF
 BIND_OPTIONS_LAYOUT_2 = 2
 CONTEXT_FORCE_SCALAR = 1
@@ -137,7 +140,7 @@ class _BindOptions(ctypes.Structure):
         ("bone_rest", ctypes.POINTER(ctypes.c_float)),
         ("blend_weights", ctypes.POINTER(ctypes.c_float)),
         ("blend_factor", ctypes.c_float),
-        ("dq_sign", ctypes.c_uint32),  # SKL_DQ_SIGN_BLENDER (0) or SKL_DQ_SIGN_STRONGEST (1); ABI 2: reserved1
+        ("dq_sign", ctypes.c_uint32),  # SKL_DQ_SIGN_BLENDER (0), _STRONGEST (1), _BLENDER_LAZY (2); ABI 2: reserved1
     ]
 
 
@@ -224,6 +227,11 @@ _SIGNATURES = {
         ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
     "skl_bind_get_centers": (ctypes.c_int32, [ctypes.c_void_p, _c_float_p, ctypes.c_size_t]),
     "skl_deform_batch": (ctypes.c_int32, [ctypes.c_void_p, ctypes.POINTER(BatchItem), ctypes.c_size_t]),
+    "skl_bind_order_needed": (ctypes.c_int32, [
+        ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_uint32_p, ctypes.c_size_t,
+        ctypes.POINTER(ctypes.c_size_t)]),
+    "skl_bind_set_order": (ctypes.c_int32, [ctypes.c_void_p, ctypes.c_size_t, _c_uint32_p, _c_uint32_p,
+                                            _c_uint32_p]),
     "skl_sparsify_weights": (ctypes.c_int32, [
         ctypes.c_size_t, ctypes.c_size_t, ctypes.POINTER(_c_float_p), _c_uint32_p, ctypes.c_size_t, _c_uint32_p,
         _c_uint32_p, _c_float_p, ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
@@ -382,7 +390,7 @@ class Bind:
     blend_weights (array('f') of n_vertices, each in [0, 1]) or blend_factor: method BLEND's mix, 0 = LBS, 1 = DQS."""
 
     def __init__(self, rest, offsets, bones, weights, n_bones, bone_rest=None, max_influences=0, blend_weights=None,
-                 blend_factor=0.0, dq_sign='BLENDER'):
+                 blend_factor=0.0, dq_sign='BLENDER', lazy_order=False):
         self._lib = load()
         self._handle = ctypes.c_void_p()
         p_rest = _ptr(rest, "f", _c_float_p)
@@ -400,10 +408,8 @@ class Bind:
         n_influences = offsets[n_vertices]
         if offsets[0] != 0:
             raise SkinlabError("offsets[0] is %d, must be 0" % offsets[0])
-        # No offset may point past the last one: then no index C reads can pass the ends of bones / weights.
-        top = max(offsets) if len(offsets) == n_vertices + 1 else max(offsets[:n_vertices + 1])
-        if top > n_influences:
-            raise SkinlabError("an offset (%d) is past offsets[n_vertices] (%d)" % (top, n_influences))
+        # The library checks that the offsets never decrease before it reads a bone or a weight, so it reads at most
+        # offsets[n_vertices] of each: the two checks below keep that inside the arrays.
         _need(bones, n_influences, "bone indices")
         _need(weights, n_influences, "weights")
         # The library reads offsets[n_vertices] entries; an empty influence list still needs a valid pointer.
@@ -415,8 +421,12 @@ class Bind:
         if dq_sign not in DQ_SIGNS:
             raise SkinlabError("unknown DQS sign rule %r: use %s" % (dq_sign,
                                                                        ", ".join("'%s'" % k for k in DQ_SIGNS)))
+        # lazy_order (Blender's rule only): each vertex's influences are not in its own order (a bulk read gives
+        # them in group order); the bind then asks for the vertices whose order a pose needs (order_needed,
+        # set_order).
+        self.lazy_order = bool(lazy_order) and dq_sign == 'BLENDER'
         options = _BindOptions(max_influences, BIND_OPTIONS_LAYOUT_2, None, None, blend_factor,
-                               DQ_SIGNS[dq_sign])
+                               DQ_SIGN_BLENDER_LAZY if self.lazy_order else DQ_SIGNS[dq_sign])
         if bone_rest is not None:
             _need(bone_rest, 12 * n_bones, "bone rest matrices")
             options.bone_rest = _ptr(bone_rest, "f", _c_float_p)
@@ -452,6 +462,37 @@ class Bind:
             _check(self._lib.skl_deform(ctx._handle, self._handle, method, p_mat, self.bone_count, p_out, None,
                                         self.vertex_count), "skl_deform")
         return out
+
+    def order_needed(self, ctx, method, matrices):
+        """The vertices (array('I'), ascending) whose own order of influences a deform by this pose and method
+        needs and a lazy bind does not know yet; empty for LBS, a pose that needs none, or another bind."""
+        method, p_mat = self._method_and_matrices(method, matrices)
+        count = ctypes.c_size_t(0)
+        with ctx.lock:
+            _check(self._lib.skl_bind_order_needed(ctx._handle, self._handle, method, p_mat, self.bone_count, None, 0,
+                                                   ctypes.byref(count)), "skl_bind_order_needed")
+            out = uint_array(bytes(4 * max(1, count.value)))
+            if count.value:
+                _check(self._lib.skl_bind_order_needed(ctx._handle, self._handle, method, p_mat, self.bone_count,
+                                                       _ptr(out, "I", _c_uint32_p), count.value, ctypes.byref(count)),
+                       "skl_bind_order_needed")
+        del out[count.value:]
+        return out
+
+    def set_order(self, vertices, offsets, bones):
+        """Give vertices' own order of influences: for vertices[j], bones[offsets[j]:offsets[j+1]] (array('I')
+        each) in the vertex's own order (every bone the bind kept for it; others are skipped). The bind changes:
+        no deform may run on it meanwhile (the add-on calls it from the main thread only)."""
+        if not self._handle:
+            raise SkinlabError("the bind was freed")
+        n = len(vertices)
+        if n == 0:
+            return
+        _need(offsets, n + 1, "order offsets")
+        _need(bones, offsets[n], "order bones")
+        p_bones = _ptr(bones, "I", _c_uint32_p) if len(bones) else None
+        _check(self._lib.skl_bind_set_order(self._handle, n, _ptr(vertices, "I", _c_uint32_p),
+                                            _ptr(offsets, "I", _c_uint32_p), p_bones), "skl_bind_set_order")
 
     def _method_and_matrices(self, method, matrices):
         if not self._handle:
@@ -580,32 +621,49 @@ def deform_batch(ctx, items, n):
         return load().skl_deform_batch(ctx._handle, items, n)
 
 
-def sparsify(groups, n_vertices, group_bone, n_bones):
+def sparsify(groups, n_vertices, group_bone, n_bones, addresses=None):
     """Dense weights, one array('f') of n_vertices a group (None for a skipped group), to CSR influences:
     (offsets, bones, weights) as array('I'), array('I'), array('f'); groups whose group_bone entry is NO_BONE are
-    skipped."""
+    skipped. addresses: instead of groups, the address of each group's n_vertices floats (0 for a skipped group),
+    memory the caller has checked and keeps alive for the call (the bulk read's attributes, read in place)."""
     n_groups = len(group_bone)
-    if n_vertices < 1 or n_groups < 1 or len(groups) != n_groups:
-        raise SkinlabError("%d weight arrays for %d groups of %d vertices" % (len(groups), n_groups, n_vertices))
-    ptrs = (_c_float_p * n_groups)()
-    for g, (w, b) in enumerate(zip(groups, group_bone)):
-        if b != NO_BONE:
-            _need(w, n_vertices, "weights of group %d" % g)
-            ptrs[g] = _ptr(w, "f", _c_float_p)
+    ptrs = (_c_float_p * max(1, n_groups))()
+    if addresses is not None:
+        if n_vertices < 1 or n_groups < 1 or len(addresses) != n_groups:
+            raise SkinlabError("%d addresses for %d groups of %d vertices" % (len(addresses), n_groups, n_vertices))
+        for g, (a, b) in enumerate(zip(addresses, group_bone)):
+            if b != NO_BONE:
+                if not a:
+                    raise SkinlabError("no address for group %d" % g)
+                ptrs[g] = ctypes.cast(a, _c_float_p)
+    else:
+        if n_vertices < 1 or n_groups < 1 or len(groups) != n_groups:
+            raise SkinlabError("%d weight arrays for %d groups of %d vertices" % (len(groups), n_groups, n_vertices))
+        for g, (w, b) in enumerate(zip(groups, group_bone)):
+            if b != NO_BONE:
+                _need(w, n_vertices, "weights of group %d" % g)
+                ptrs[g] = _ptr(w, "f", _c_float_p)
     lib = load()
     offsets = uint_array(bytes(4 * (n_vertices + 1)))
     count = ctypes.c_size_t(0)
     p_map, p_off = _ptr(group_bone, "I", _c_uint32_p), _ptr(offsets, "I", _c_uint32_p)
-    _check(lib.skl_sparsify_weights(n_vertices, n_groups, ptrs, p_map, n_bones, p_off, None, None, 0,
-                                    ctypes.byref(count)), "skl_sparsify_weights")
+    # One call with a guess of 4 influences a vertex (what most skins keep); a second only when it was too few.
+    used = sum(1 for b in group_bone if b != NO_BONE)
+    cap = max(1, n_vertices * min(4, used))
+    for _ in range(2):
+        bones, weights = uint_array(bytes(4 * cap)), array("f", bytes(4 * cap))
+        rc = lib.skl_sparsify_weights(n_vertices, n_groups, ptrs, p_map, n_bones, p_off,
+                                      _ptr(bones, "I", _c_uint32_p), _ptr(weights, "f", _c_float_p), cap,
+                                      ctypes.byref(count))
+        if rc == ERR_INVALID_SIZE and count.value > cap:
+            cap = count.value
+            continue
+        _check(rc, "skl_sparsify_weights")
+        break
     n = count.value
-    bones, weights = uint_array(bytes(4 * max(1, n))), array("f", bytes(4 * max(1, n)))
-    _check(lib.skl_sparsify_weights(n_vertices, n_groups, ptrs, p_map, n_bones, p_off,
-                                    _ptr(bones, "I", _c_uint32_p), _ptr(weights, "f", _c_float_p), n,
-                                    ctypes.byref(count)), "skl_sparsify_weights")
-    if n == 0:
-        del bones[:]
-        del weights[:]
+    if n < len(bones):
+        del bones[n:]
+        del weights[n:]
     return offsets, bones, weights
 class Shapes:
     """Relative shape keys over a basis, mixed as Blender mixes them (skl_shapes_*): each key is stored as the

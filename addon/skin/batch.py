@@ -32,7 +32,9 @@ from . import diagnose, output, skins
 from ..core import native
 
 # Last frame's figures, for the panel and the benchmark (skinlab.frame_stats()).
-stats = {"skins": 0, "fast": 0, "slow": 0, "unchanged": 0, "failed": 0, "c_ms": None, "frame_ms": None}
+# ordered: batched skins deformed again after their lazy bind was given some vertices' group order.
+stats = {"skins": 0, "fast": 0, "slow": 0, "unchanged": 0, "failed": 0, "ordered": 0, "c_ms": None,
+         "frame_ms": None}
 
 _plans = {}  # skin key -> Plan
 _arms = {}   # armature key -> _Arm
@@ -238,6 +240,7 @@ def frame(scene, depsgraph, force=False, only=None):
         _plan_after_refresh(obj, key, depsgraph, render)
     n_failed = 0
     c_ms = None
+    stats["ordered"] = 0
     if todo:
         c_ms, n_failed = _run(todo, depsgraph)
     stats.update(skins=n_skins, fast=len(todo), slow=n_slow, unchanged=n_same, failed=n_failed, c_ms=c_ms,
@@ -331,6 +334,26 @@ def _run(todo, depsgraph):
         e = p.entry
         code = _items[k].result if rc != 0 else 0
         st = e.status
+        if code == native.ERR_ORDER_NEEDED:
+            # A lazy bind met a pose where Blender's DQS sign rule needs some vertices' own order of groups: read
+            # theirs (a handful, once: the bind keeps them) and deform this skin again, alone.
+            try:
+                e.give_order(p.obj, p.method, p.matrices)
+                if e.bind is p.bind:
+                    p.bind.deform(native.context(), p.method, p.matrices, p.out)
+                else:  # bound again (the weights had moved): the full update, then the next frame plans anew
+                    _plans.pop(p.key, None)
+                    e.last = None
+                    e.update(p.obj, depsgraph, force=True)
+                    continue
+                stats["ordered"] += 1
+                code = 0
+            except (native.SkinlabError, ReferenceError, RuntimeError) as ex:
+                failed += 1
+                st.set(str(ex), error=True)
+                e.last = None
+                _plans.pop(p.key, None)
+                continue
         if code != 0:
             failed += 1
             st.set("the pose of '%s' cannot skin '%s': %s" % (p.arm.name, p.obj.name, native.result_string(code)),

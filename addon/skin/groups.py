@@ -4,7 +4,8 @@
 Blender has no bulk API for vertex-group weights: a loop over `vertex.groups` costs 1-2 us a vertex (seconds at
 1M vertices). Geometry Nodes reads a vertex group by name like any attribute, so a modifier whose Store Named
 Attribute nodes copy each wanted group into a FLOAT point attribute makes them readable with one foreach_get a
-group; the library then turns the dense arrays into CSR influences (skl_sparsify_weights). Measured in
+group, or read in place (the attribute's own memory, when it is one plain float array); the library then turns
+the dense arrays into CSR influences (skl_sparsify_weights). Measured in
 BLENDER-NOTES.md: 8 groups on 1M vertices, 1.9 s by the loop against 0.06 s this way on 5.2 (0.66 s / 0.28 s on 3.4).
 
 What it takes: adding modifiers and evaluating the depsgraph, which a handler must not do. So this runs from
@@ -17,8 +18,10 @@ in Edit Mode, no groups to read) is left to the loop in gather.influences.
 The influences come out in group-index order a vertex, not in each vertex's own entry order (`vertex.groups`).
 LBS does not depend on that order: its bind, and every LBS result, is bitwise the same as from the loop
 (tests/blender/test_shot_bind.py). Blender's DQS sign rule (the default of DQS, BLEND and COR) takes each influence
-in the vertex's own order, which only the loop gives: a skin read here is marked unordered (Inputs.ordered), and
-reads its weights again with the loop before its first DQS, BLEND or COR deform.
+in the vertex's own order, which only the loop gives: a skin read here is marked unordered (Inputs.ordered) and
+bound lazily (SKL_DQ_SIGN_BLENDER_LAZY): only where a pose makes the order matter (bones nearly 180 degrees apart
+at a vertex) does the library name the vertices, whose own order is then read from `vertex.groups`
+(Skin.give_order); every other vertex's result is bitwise the one of a bind from the loop.
 """
 import time
 from array import array
@@ -129,19 +132,25 @@ def prefetch(jobs):
             if n != len(obj.data.vertices):
                 continue
             t3 = time.perf_counter()
-            arrays = []
+            attrs = []
             for i in range(len(groups)):
                 attr = me.attributes.get(_PREFIX + str(i))
-                if attr is None or attr.domain != 'POINT' or len(attr.data) != n:
+                if attr is None or attr.domain != 'POINT' or attr.data_type != 'FLOAT' or len(attr.data) != n:
                     break
-                w = array('f', bytes(4 * n))
-                attr.data.foreach_get("value", w)
-                arrays.append(w)
-            if len(arrays) != len(groups):
+                attrs.append(attr)
+            if len(attrs) != len(groups):
                 continue
             group_bone = native.uint_array(gmap[g] for g in groups)
+            addresses = _addresses(attrs, n)
+            arrays = None
+            if addresses is None:  # not one plain float array: copy it out
+                arrays = []
+                for attr in attrs:
+                    w = array('f', bytes(4 * n))
+                    attr.data.foreach_get("value", w)
+                    arrays.append(w)
             t4 = time.perf_counter()
-            _prefetched[_key(obj, gmap)] = native.sparsify(arrays, n, group_bone, n_bones)
+            _prefetched[_key(obj, gmap)] = native.sparsify(arrays, n, group_bone, n_bones, addresses)
             t_read += t4 - t3
             t_sparse += time.perf_counter() - t4
             n_read += 1
@@ -156,6 +165,20 @@ def prefetch(jobs):
         for ng in readers.values():
             bpy.data.node_groups.remove(ng)
         driver._busy = busy
+
+
+def _addresses(attrs, n):
+    """Where each attribute's n floats lie, when each is one plain array of 4-byte floats (its first and last
+    elements' addresses 4 (n - 1) bytes apart, aligned): the library then reads the evaluated mesh's own memory,
+    which stays alive until the modifiers are removed, with no copy. None otherwise."""
+    out = []
+    for attr in attrs:
+        data = attr.data
+        first = data[0].as_pointer()
+        if first == 0 or first % 4 or data[n - 1].as_pointer() - first != 4 * (n - 1):
+            return None
+        out.append(first)
+    return out
 
 
 def _key(obj, gmap):

@@ -61,9 +61,12 @@ def rest_positions(mesh):
     """The positions Blender deforms before any pose, array('f') of 3N: the mesh's own vertex coordinates, or with
     shape keys the reference key's (Blender's key mix starts there, whatever the mesh's coordinates say)."""
     out = array('f', bytes(12 * len(mesh.vertices)))
+    pos = mesh.attributes.get("position") if hasattr(mesh, "attributes") else None
     key = mesh.shape_keys
     if key is not None and len(key.key_blocks) > 0:
         key.reference_key.data.foreach_get('co', out)
+    elif pos is not None and pos.domain == 'POINT' and pos.data_type == 'FLOAT_VECTOR':
+        pos.data.foreach_get('vector', out)  # 3.5+: one copy (vertices' 'co' goes vertex by vertex there)
     else:
         mesh.vertices.foreach_get('co', out)
     return out

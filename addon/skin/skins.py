@@ -100,6 +100,7 @@ class Status:
         self.last_ms = 0.0
         self.deform_count = 0
         self.bind_count = 0
+        self.order_reads = 0    # vertices whose own group order a lazy bind read (Skin.give_order)
 
     def set(self, text, error=False):
         self.text, self.error = text, error
@@ -250,6 +251,41 @@ class Skin:
                 raise
             raise diagnose.explain(ex, self._explain(obj, matrices, positions, values)) from None
 
+    def give_order(self, obj, method, matrices):
+        """A lazy bind (influences read in bulk, in group order) before a deform by this pose: read the own order
+        of the vertices Blender's DQS sign rule needs it of (where bones meet nearly 180 degrees apart: usually a
+        handful; none for most poses) from `vertex.groups`, and give it to the bind. Bound again from a full read
+        if the weights changed since the bind."""
+        b = self.bind
+        if b is None or not b.lazy_order or method == 'LBS':
+            return
+        need = b.order_needed(native.context(), method, matrices)
+        if not need:
+            return
+        gmap = inputs.group_bone_map(obj, self.inputs.bone_names)
+        n_groups = len(gmap)
+        verts = obj.data.vertices
+        if len(verts) != b.vertex_count:
+            raise SkinlabError("'%s' has %d vertices, its bind %d: rebind" % (obj.name, len(verts), b.vertex_count))
+        offsets, bones = [0], []
+        for v in need:
+            for g in verts[v].groups:
+                gi = g.group
+                bi = gmap[gi] if gi < n_groups else -1
+                if bi >= 0:
+                    bones.append(bi)
+            offsets.append(len(bones))
+        self.status.order_reads += len(need)
+        try:
+            with native.context().lock:
+                b.set_order(need, native.uint_array(offsets), native.uint_array(bones))
+        except SkinlabError:
+            # The weights moved since the bind (a script's vg.add, say): read them all again, in each vertex's order.
+            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.use_envelopes)
+            self._make_bind(obj, keep_rest=True)
+            if method == 'COR':
+                self.cor.ensure(self.bind, obj.data, native.context())
+
     def deform_maps(self, obj, method, matrices, depsgraph=None, state=None):
         """Each vertex's affine map from the positions that come into Skinlab's modifier to its result (the
         AFFINE output, stack.py): four array('f') of 3N, mesh space, reused from frame to frame. A Multi
@@ -277,8 +313,9 @@ class Skin:
 
     def _ready(self, obj, method, matrices):
         """What a deform with this method and pose needs of the bind beyond prepare()."""
-        if method != 'LBS' and not self.inputs.ordered:
-            # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py).
+        if method != 'LBS' and not self.inputs.ordered and not (self.bind is not None and self.bind.lazy_order):
+            # Read in bulk, in group order: Blender's DQS sign rule needs each vertex's own order (groups.py); a
+            # lazy bind asks for it where a pose needs it (give_order), a B-Bone expansion reads it all again.
             # (Envelope weights come from inputs read in vertex order already: see _read_inputs.)
             self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.groups_optional)
             self._make_bind(obj, keep_rest=True)
@@ -292,6 +329,7 @@ class Skin:
             self._make_bind(obj, keep_rest=True)  # DQS, BLEND and COR split a scaled bone in its rest frame
         if method == 'COR':
             self.cor.ensure(self.bind, obj.data, native.context())
+        self.give_order(obj, method, matrices)
 
     def _explain(self, obj, matrices, positions, values):
         """Which bone, object, vertex or shape key holds the number the library refused."""
@@ -446,7 +484,8 @@ class Skin:
             return False
         if len(self.space.rest_inv) != len(self.inputs.bone_names) or self.bind.bone_count != self.n_slots:
             return False
-        if method != 'LBS' and (not self.inputs.ordered or self.bind_bone_rest != self.space.bone_rest):
+        if method != 'LBS' and ((not self.inputs.ordered and not self.bind.lazy_order)
+                                or self.bind_bone_rest != self.space.bone_rest):
             return False
         if method == 'BLEND' and not self.blend.in_bind:
             return False
@@ -574,9 +613,12 @@ class Skin:
         self.last = None
         offsets, bones, weights = ((self.bind_weights or (x.offsets, x.bones, x.weights)) if self.bbone is None else
                                    (self.bbone.offsets, self.bbone.bones, self.bbone.weights))
+        # Influences read in bulk come in group order, not each vertex's own: the bind then asks for the vertices
+        # whose order Blender's DQS sign rule needs, pose by pose (give_order). A B-Bone expansion reads it all.
+        lazy = not x.ordered and self.bbone is None
         try:
             self.bind = native.Bind(self.bind_rest, offsets, bones, weights, self.n_slots, sp.bone_rest,
-                                    dq_sign=obj.skinlab.dq_sign, **self.blend.bind_options())
+                                    dq_sign=obj.skinlab.dq_sign, lazy_order=lazy, **self.blend.bind_options())
         except SkinlabError as ex:
             if not diagnose.is_value_error(ex):
                 raise

@@ -26,6 +26,11 @@ import reference as ref  # noqa: E402
 skinlab = None
 
 
+def skins_module():
+    from skinlab.skin import skins as module
+    return module
+
+
 def load():
     meshes, arm = ref.import_gltf("CesiumMan.glb")
     frames = ref.play_clip(arm, ref.clips(arm)[0])[::4]
@@ -67,11 +72,31 @@ class SetupReference(unittest.TestCase):
     def dqs_sign_rules(self, obj, arm, frames, label):
         diag = ref.bbox_diagonal(ref.rest_positions(obj))
         blender = ref.armature_frames(obj, frames, ('DQS',))['DQS']
-        skinlab.add(obj, method='DQS', armature=arm)
+        # Bound with the constraint muted (a pose where no vertex needs its own group order), so that the vertices
+        # the constraint's poses need are asked for on the frame changes (the batch's path).
+        muted = [c for pb in arm.pose.bones for c in pb.constraints if not c.mute]
+        for c in muted:
+            c.mute = True
+        bpy.context.view_layer.update()
+        skinlab.add(obj, method='DQS', armature=arm)  # groups read in bulk: each vertex's order read on demand
+        for c in muted:
+            c.mute = False
+        skin = skins_module().peek(obj)
+        self.assertFalse(skin.inputs.ordered)
+        self.assertTrue(skin.bind.lazy_order)
         try:
             worst = {"blender rule vs Blender": 0.0, "Skinlab vs Blender": 0.0,
-                     "Skinlab vs Blender, same signs": 0.0}
-            parted = 0
+                     "Skinlab vs Blender, same signs": 0.0, "shown vs Blender": 0.0}
+            parted = batch_ordered = batched = 0
+            # Frame changes alone first: what they show (from the second frame on, the batch's deform; where a
+            # pose needs a vertex's own group order the batch reads it and deforms that skin again)
+            for f, theirs in zip(frames, blender):
+                bpy.context.scene.frame_set(f)
+                st = skinlab.frame_stats()
+                batch_ordered += st["ordered"]
+                batched += st["fast"]
+                worst["shown vs Blender"] = max(worst["shown vs Blender"],
+                                                ref.max_distance(ref.evaluated_positions(obj), theirs)[0] / diag)
             for f, theirs in zip(frames, blender):
                 bpy.context.scene.frame_set(f)
                 ours = skinlab.deform(obj, method='DQS')
@@ -86,10 +111,18 @@ class SetupReference(unittest.TestCase):
                                                                       d(ours, theirs))
                     elif d(by_sum, by_strongest) > ref.TOL['DQS']:
                         parted += 1
+            reads = skin.status.order_reads
         finally:
             skinlab.remove(obj)
-        print("\n  %s DQS: %d vertex-frames where the sign rules part by more than the tolerance; %s" % (
-            label, parted, ", ".join("%s %.3g" % kv for kv in worst.items())))
+        print("\n  %s DQS: %d vertex-frames where the sign rules part by more than the tolerance; %s; %d of %d "
+              "vertices' group order read (%d of %d batched frames read some)" % (
+                  label, parted, ", ".join("%s %.3g" % kv for kv in worst.items()), reads, len(obj.data.vertices),
+                  batch_ordered, batched))
+        # Only where a pose needed it: some vertices (the rules part here), far from all of them.
+        self.assertGreater(reads, 0)
+        self.assertLess(reads, len(obj.data.vertices) // 2)
+        self.assertGreater(batch_ordered, 0)  # the batch met such a pose too, and deformed that skin again
+        self.assertLessEqual(worst["shown vs Blender"], ref.TOL['DQS'])
         # The set-up must exercise the case, or the test could not tell the rules apart.
         self.assertGreater(parted, 0)
         self.assertLessEqual(worst["blender rule vs Blender"], 1e-5)

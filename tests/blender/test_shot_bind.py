@@ -64,7 +64,7 @@ class BulkBindTest(unittest.TestCase):
         b = native.Bind(rest, *bulk, len(names)).deform(ctx, 'LBS', m)
         self.assertEqual(a.tobytes(), b.tobytes())
 
-    def test_bulk_bind_reads_in_order_for_dqs(self):
+    def test_bulk_bind_orders_on_demand_for_dqs(self):
         obj = self.obj
         skinlab.add(obj, method='LBS')
         skin = skins.peek(obj)
@@ -72,12 +72,21 @@ class BulkBindTest(unittest.TestCase):
         lbs = rig.evaluated(obj)
         obj.skinlab.method = 'DQS'
         bpy.context.scene.frame_set(bpy.context.scene.frame_current + 1)
-        self.assertTrue(skins.peek(obj).inputs.ordered)  # read again vertex by vertex before the first DQS
+        # not read again: the bind asks for a vertex's own group order only where a pose makes it matter (bones
+        # nearly 180 degrees apart at a vertex holding three or more; tests/c/test_batch.c, test_reference_setups)
+        skin = skins.peek(obj)
+        self.assertFalse(skin.inputs.ordered)
+        self.assertTrue(skin.bind.lazy_order)
+        self.assertEqual(skin.status.order_reads, 0)
         dqs = rig.evaluated(obj)
         diag = rig.diagonal(rig.rest(obj))
         self.assertGreater(rig.max_error(lbs, dqs) / diag, 1e-3)
         ref = rig.blender_reference(obj, 'DQS')
         self.assertLessEqual(rig.max_error(dqs, ref) / diag, rig.TOL['DQS'])
+        skinlab.remove(obj)
+        skinlab.add(obj, method='DQS', prefetch=False)  # the loop, each vertex's own order
+        self.assertTrue(skins.peek(obj).inputs.ordered)
+        self.assertEqual(dqs.tobytes(), rig.evaluated(obj).tobytes())
 
     def test_add_many_as_add(self):
         copies = [self.obj]
