@@ -57,7 +57,24 @@ class Inputs:
         self.ordered = ordered
 
     def __eq__(self, other):
-        return isinstance(other, Inputs) and all(getattr(self, k) == getattr(other, k) for k in self.__slots__)
+        """The same bones, rest and influences. A bulk read (group order) and a loop's read (each vertex's own
+        order) of the same groups are equal when each vertex has the same influences in either order: the lazy
+        bind made from the first asks for the order where it matters."""
+        if not isinstance(other, Inputs):
+            return False
+        if self.bone_names != other.bone_names or self.rest != other.rest or self.offsets != other.offsets:
+            return False
+        if self.bones == other.bones and self.weights == other.weights:
+            return True
+        if self.ordered == other.ordered:
+            return False
+        o, b1, w1, b2, w2 = self.offsets, self.bones, self.weights, other.bones, other.weights
+        for v in range(len(o) - 1):
+            s, e = o[v], o[v + 1]
+            if (b1[s:e] != b2[s:e] or w1[s:e] != w2[s:e]) and \
+                    sorted(zip(b1[s:e], w1[s:e])) != sorted(zip(b2[s:e], w2[s:e])):
+                return False
+        return True
 
     @staticmethod
     def read(obj, arm, bulk_ok=True, envelopes=False):
