@@ -22,7 +22,7 @@ setting) makes it read its rest positions again, one bulk read, with no read at 
 import bpy
 from bpy.app.handlers import persistent
 
-from . import batch, output, skins
+from . import batch, groups, inputs, output, skins
 
 _busy = False
 
@@ -224,6 +224,7 @@ def refresh_all():
         return
     _busy = True
     try:
+        _prefetch_all()
         depsgraph = bpy.context.evaluated_depsgraph_get()
         for scene in bpy.data.scenes:
             update_scene(scene, depsgraph if scene == bpy.context.scene else scene.view_layers[0].depsgraph,
@@ -231,7 +232,25 @@ def refresh_all():
     except (RuntimeError, ReferenceError, AttributeError, IndexError) as ex:
         print("Skinlab: refresh:", ex)
     finally:
+        groups.clear()  # what no bind took must not serve a later one
         _busy = False
+
+
+def _prefetch_all():
+    """Every skinned object's vertex groups read in bulk (groups.py: one evaluation for all), so that the binds
+    of a file just opened, or of an add-on just enabled, do not read them vertex by vertex."""
+    jobs, seen = [], set()
+    for scene in bpy.data.scenes:
+        for obj in skinned_objects(scene):
+            arm = obj.skinlab.armature
+            if obj.name_full in seen or arm is None or arm.type != 'ARMATURE':
+                continue
+            seen.add(obj.name_full)
+            names = inputs.deform_bone_names(arm)
+            if names:
+                jobs.append((obj, inputs.group_bone_map(obj, names), len(names)))
+    if jobs:
+        groups.prefetch(jobs)
 
 
 _pending = False  # the add-on was enabled and has not taken on the session's skinned objects yet

@@ -110,6 +110,37 @@ class BulkBindTest(unittest.TestCase):
             self.assertEqual(got.tobytes(), rig.evaluated(o).tobytes(), o.name)
         self.assertFalse(groups._prefetched)
 
+    def test_reopen_binds_in_bulk(self):
+        # A file opened: every skin bound again from one bulk read for all (driver.refresh_all), not vertex by
+        # vertex, and showing what Blender's modifier shows.
+        copies = [self.obj]
+        for k in range(1, 3):
+            o = self.obj.copy()
+            o.data = self.obj.data.copy()
+            o.name = "Copy%d" % k
+            bpy.context.scene.collection.objects.link(o)
+            o.location.y += 0.8 * k
+            copies.append(o)
+        skinlab.add_many(copies, method='DQS')
+        path = os.path.join(common.SCRATCH, "shot_bind_reopen_%d.blend" % os.getpid())
+        bpy.ops.wm.save_as_mainfile(filepath=path)
+        self.addCleanup(os.remove, path)
+        served = groups.stats["served"]
+        bpy.ops.wm.open_mainfile(filepath=path)
+        objs = [o for o in bpy.data.objects if o.type == 'MESH' and o.skinlab.armature is not None]
+        self.assertEqual(len(objs), 3)
+        self.assertEqual(groups.stats["served"] - served, 3)  # every bind at load took the one bulk read
+        for o in objs:
+            skin = skins.peek(o)
+            self.assertIsNotNone(skin)
+            self.assertFalse(skin.inputs.ordered)
+            st = skinlab.status(o)
+            self.assertTrue(st["active"] and not st["error"], st)
+            got = rig.evaluated(o)
+            diag = rig.diagonal(rig.rest(o))
+            self.assertLessEqual(rig.max_error(got, rig.blender_reference(o, 'DQS')) / diag, rig.TOL['DQS'])
+        self.assertFalse(groups._prefetched)
+
     def test_add_many_reports_the_bad_one(self):
         bad = bpy.data.objects.new("NoGroups", bpy.data.meshes.new("NoGroups"))
         bad.data.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
