@@ -2,10 +2,11 @@
 plain shape-key cases are in test_stack_shape_keys.py): two animated keys (one past its slider's 1) under Multi
 Modifier without a mask group; keys and a Displace before, saved and reopened (the saved file hands the pose to
 Blender's modifier while it is written); two objects sharing one mesh, each posed by its own rig, with a Displace
-before; a library-overridden character whose mesh stays linked, with a Displace before its Armature modifier (and
-the Displace turned off and on while skinned). Blender's own stack on the same frames is the reference: LBS within
-1e-5, DQS within 1e-4 of the diagonal on every frame (stackref.check shows first that the feature changes Blender's
-result, so a Skinlab that dropped it would fail). The maps of a linked or shared mesh live on the object's helper.
+before; a library-overridden character whose mesh stays linked, with a Displace before its Armature modifier (the
+Displace turned off and on while skinned; saved, reopened, and resynced after the library changed). Blender's own
+stack on the same frames is the reference: LBS within 1e-5, DQS within 1e-4 of the diagonal on every frame
+(stackref.check shows first that the feature changes Blender's result, so a Skinlab that dropped it would fail).
+The maps of a linked or shared mesh live on the object's helper.
 """
 import os
 import sys
@@ -25,6 +26,7 @@ from test_stack_deformers import ramp  # noqa: E402
 
 skinlab = None
 LIB = os.path.join(common.SCRATCH, "stack_override_library.blend")
+SHOT = os.path.join(common.SCRATCH, "stack_override_shot.blend")
 
 
 def keys(obj, lo=0.0, hi=1.0):
@@ -140,15 +142,7 @@ class StackInterplay(unittest.TestCase):
     def test_override_with_a_deformer_before(self):
         # The library's character has a Displace before its Armature modifier; the shot links it and overrides it,
         # its mesh stays linked.
-        obj, arm = stackref.tube(name="Char")
-        displace(obj)
-        coll = bpy.data.collections.new("Character")
-        bpy.context.scene.collection.children.link(coll)
-        for o in (obj, arm):
-            bpy.context.scene.collection.objects.unlink(o)
-            coll.objects.link(o)
-        bpy.ops.wm.save_as_mainfile(filepath=LIB, copy=True)
-        bpy.ops.wm.read_homefile(use_empty=True)
+        write_library()
         with bpy.data.libraries.load(LIB, link=True) as (_src, dst):
             dst.collections = ["Character"]
         inst = bpy.data.objects.new("CharacterInstance", None)
@@ -158,9 +152,7 @@ class StackInterplay(unittest.TestCase):
         inst.select_set(True)
         bpy.context.view_layer.objects.active = inst
         self.assertEqual(bpy.ops.object.make_override_library(), {'FINISHED'})
-        objs = bpy.context.scene.objects
-        obj = next(o for o in objs if o.type == 'MESH' and o.name.startswith("Char") and "(Skinlab)" not in o.name)
-        arm = next(o for o in objs if o.type == 'ARMATURE')
+        obj, arm = character()
         self.assertIsNotNone(obj.override_library)
         self.assertIsNotNone(obj.data.library, "the mesh of an override stays linked")
         bpy.context.scene.frame_start, bpy.context.scene.frame_end = FRAMES[0], FRAMES[-1]
@@ -186,7 +178,48 @@ class StackInterplay(unittest.TestCase):
             print("\n  library override, Displace %s while skinned, DQS: max error / diagonal %s"
                   % ("on" if on else "off", w))
             self.assertLessEqual(w.err, stackref.TOL['DQS'])
+        # Saved, reopened, and reopened after the library changed (one more object: a resync of the override).
+        bpy.ops.wm.save_as_mainfile(filepath=SHOT)
+        for label, extra in (("reopened", False), ("after a resync", True)):
+            if extra:
+                write_library(extra=True)
+            bpy.ops.wm.open_mainfile(filepath=SHOT)
+            if extra:
+                self.assertIn("Prop", [o.name.split(".")[0] for o in bpy.context.scene.objects], "no resync")
+            obj = character()[0]
+            got = []
+            for f in FRAMES[:3]:
+                bpy.context.scene.frame_set(f)
+                got.append(ref.evaluated_positions(obj))
+            st = skinlab.status(obj)
+            self.assertTrue(st["active"], label)
+            self.assertFalse(st["error"], "%s: %s" % (label, st["status"]))
+            w = stackref.worst(got, with_d, FRAMES[:3], diag)
+            print("\n  library override, Displace before, %s, DQS: max error / diagonal %s" % (label, w))
+            self.assertLessEqual(w.err, stackref.TOL['DQS'], label)
         skinlab.remove(obj)
+
+
+def write_library(extra=False):
+    """The tube rig with a Displace before its Armature modifier in a collection "Character", saved as LIB (extra:
+    with one more object in it, for a resync); leaves an empty file."""
+    obj, arm = stackref.tube(name="Char")
+    displace(obj)
+    coll = bpy.data.collections.new("Character")
+    bpy.context.scene.collection.children.link(coll)
+    for o in (obj, arm):
+        bpy.context.scene.collection.objects.unlink(o)
+        coll.objects.link(o)
+    if extra:
+        coll.objects.link(bpy.data.objects.new("Prop", bpy.data.meshes.new("Prop")))
+    bpy.ops.wm.save_as_mainfile(filepath=LIB, copy=True)
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def character():
+    objs = bpy.context.scene.objects
+    return (next(o for o in objs if o.type == 'MESH' and o.name.startswith("Char") and "(Skinlab)" not in o.name),
+            next(o for o in objs if o.type == 'ARMATURE'))
 
 
 if __name__ == "__main__":
