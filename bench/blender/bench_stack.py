@@ -44,6 +44,7 @@ def time_strength(obj, disp, skinlab, budget):
     """Median ms of a Displace strength change to the evaluated mesh, and how often Skinlab wrote meanwhile."""
     times, writes = [], 0
     before = skinlab.status(obj)["deform_count"] if skinlab and skinlab.status(obj)["active"] else None
+    strength = disp.strength
     start = time.perf_counter()
     for i in range(40):
         if i >= 7 and time.perf_counter() - start > budget:
@@ -57,6 +58,9 @@ def time_strength(obj, disp, skinlab, budget):
             times.append(1e3 * (time.perf_counter() - t0))
     if before is not None:
         writes = skinlab.status(obj)["deform_count"] - before
+    # Back to the strength the pose blocks' references were taken at (the next block compares with them).
+    disp.strength = strength
+    bpy.context.view_layer.update()
     times.sort()
     return times[len(times) // 2], writes
 
