@@ -12,6 +12,7 @@
 #   bench/run.sh shot       one rig, many meshes, against the floor of the design (-> build/bench/shot-VERSION.json, .md);
 #                           extra arguments go to bench/blender/bench_shot.py (e.g. `bench/run.sh shot --shapes 200x5000`)
 #   bench/run.sh stack      a deformer before the skinning, and the mask, on every Blender (-> blender-stack-VERSION.*)
+#   bench/run.sh weights    what a weight edit by a script costs Skinlab (read back, compared) (-> blender-weights-*)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
 # Needs build/lib/libskinlab.so and build/skinlab/ (./build.sh makes both). Exits non-zero if any part failed,
 # after running the others.
@@ -131,11 +132,12 @@ case "$what" in
   kernel) kernel "$@" || status=1 ;;
   blender) blender_all || status=1 ;;
   stack) blender_all bench/blender/bench_stack.py || status=1 ;;
+  weights) blender_all bench/blender/bench_weights.py "$@" || status=1 ;;
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
   shapes) { make -s -C bench/kernel -j2 && "$OUT/bench_shapes" --out "$OUT" "$@"; } || status=1 ;;
   flags) flags "$@" || status=1 ;;
   shot) blender_all bench/blender/bench_shot.py "$@" || status=1 ;;
   instructions) instructions "$@" || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack|shapes] [options]" >&2; exit 2 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack|shapes|weights] [options]" >&2; exit 2 ;;
 esac
 exit $status

@@ -18,6 +18,15 @@ Our own attribute write triggers one more depsgraph update; it finds the same bo
 there, so there is no loop. A re-entry guard covers the rest. That update lists the mesh as changed: the skin
 remembers it wrote (Skin.echo), and any other geometry update of the mesh (a script moving vertices, a shape-key
 setting) makes it read its rest positions again, one bulk read, with no read at all on the frames in between.
+
+Weights set by a script (`vertex_groups[...].add` / `.remove` in Object Mode) tag the mesh the same way, so such an
+update also reads the weights back and the skin binds again only if they differ from its bind's (_check_weights,
+Skin._weights_differ): vertex by vertex, or for a big mesh with few groups in bulk (groups.prefetch: one Geometry
+Nodes evaluation for every such object, then one more with their modifiers back, before the skins update). The
+bulk read costs a pass a group and an evaluation, so for most meshes (dozens of groups) the loop is cheaper.
+Where the update cannot be told from another one that Blender lists the same way, a shape-key value changing with
+it (animated keys list the mesh on every frame) or a render, nothing is read and the skin's status says its
+weights are not checked since then, until the next update that can be checked.
 """
 import bpy
 from bpy.app.handlers import persistent
@@ -65,6 +74,47 @@ def _key(idb):
     return (type(idb).__name__, getattr(idb, "name_full", idb.name))
 
 
+def _edited(obj, skin, depsgraph, checks):
+    """obj's mesh changed in Object Mode, not by our own write: its rest is read again, and its weights too
+    (appended to checks) unless the update may be its shape keys' alone, which no read can tell apart."""
+    skin.invalidate(skins.REST)
+    if skins.is_render(depsgraph):
+        skin.unchecked = "a change during a render"
+    elif skin.keys_moved(obj, depsgraph):
+        skin.unchecked = "a shape-key change on frame %d" % bpy.context.scene.frame_current
+    elif skin.inputs is not None:
+        checks.append(obj)
+
+
+# Where the bulk read (a pass a group, plus an evaluation) is cheaper than the loop over the vertices (about 1-2 us
+# a vertex): BLENDER-NOTES.md, 8 groups on 1M vertices, and bench/run.sh weights.
+BULK_MIN_VERTICES = 100000
+BULK_MAX_GROUPS = 16
+
+
+def _check_weights(objs):
+    """Mark the skins of objs to compare their weights in their update (Skin._weights_differ). Big meshes with
+    few groups are read in bulk first: one evaluation with a reading modifier for all of them, then one with their
+    stacks as they were, so that the frame's update below reads the scene as it is and the read's own changes are
+    not taken for an edit. Runs inside a handler, with our handlers held off (_busy)."""
+    jobs = []
+    for obj in objs:
+        skin = skins.get(obj)
+        skin.invalidate(skins.GROUPS)
+        names = skin.inputs.bone_names
+        gmap = skins.inputs.group_bone_map(obj, names)
+        if (len(obj.data.vertices) >= BULK_MIN_VERTICES
+                and sum(1 for b in gmap if b >= 0) <= BULK_MAX_GROUPS):
+            jobs.append((obj, gmap, len(names)))
+    if not jobs:
+        return
+    try:
+        if groups.prefetch(jobs):
+            bpy.context.view_layer.update()
+    except (RuntimeError, ReferenceError):  # Blender refused the read: the update reads them vertex by vertex
+        groups.clear()
+
+
 def _restore_orphans(scene, ids):
     """A Skinlab modifier gone by hand (not with Remove): deleted, give the Armature modifier back, as remove() does;
     applied (Ctrl+A: the mesh now holds the skinned positions), leave the object as applying the Armature modifier
@@ -102,6 +152,7 @@ def on_depsgraph_update(scene, depsgraph=None):
         _restore_orphans(scene, ids)
         batch.changed()  # a skin may have come or gone
         touched_keys = set()
+        checks = []
         for obj in skinned_objects(scene):
             arm = obj.skinlab.armature
             touched = _key(obj) in ids or _key(obj.data) in ids
@@ -119,7 +170,11 @@ def on_depsgraph_update(scene, depsgraph=None):
                 elif skin.echo:
                     skin.echo = False  # our own write coming back
                 elif obj.mode == 'OBJECT':
-                    skin.invalidate(skins.REST)  # a script, a tool or a shape-key setting: read the rest again
+                    _edited(obj, skin, depsgraph, checks)  # a script, a tool or a shape-key setting
+            elif obj.mode == 'OBJECT' and skins.peek(obj) is not None and skins.peek(obj).unchecked:
+                if not skins.peek(obj).keys_moved(obj, depsgraph) and skins.peek(obj).inputs is not None:
+                    checks.append(obj)  # the first update since one that could not be checked: check now
+                    batch.forget(k)  # through Skin.update, which compares
             # A pose edit updates the armature's data too: the batch checks the rest itself (batch._pose). Anything
             # that touched the object or its mesh (a vertex group renamed, a modifier changed, our own write seen
             # again) takes the skin through the full update once.
@@ -127,8 +182,15 @@ def on_depsgraph_update(scene, depsgraph=None):
                 batch.forget(k)
             touched_keys.add(k)
         if touched_keys:
+            if checks:
+                _check_weights(checks)
             skins.limit_threads(depsgraph)
-            batch.frame(scene, depsgraph, only=touched_keys)
+            skins._echoing[0] = True
+            try:
+                batch.frame(scene, depsgraph, only=touched_keys)
+            finally:
+                skins._echoing[0] = False
+                groups.clear()  # a read no skin took must not serve a later bind
     finally:
         _busy = False
 
@@ -149,14 +211,20 @@ def on_frame_change(scene, depsgraph=None):
         # A mesh this frame evaluated as changed was edited since the last frame (a script, then frame_set),
         # unless it is a write of ours from a depsgraph handler that no handler has seen come back yet.
         _, geometry = _updated_keys(depsgraph)
+        checks = []
         for obj in skinned_objects(scene) if geometry else ():
             if _key(obj.data) in geometry and obj.mode == 'OBJECT':
                 skin = skins.get(obj)
                 if not skin.echo:
-                    skin.invalidate(skins.REST)
+                    _edited(obj, skin, depsgraph, checks)
                     batch.forget(skins.key_of(obj))
+        if checks:
+            _check_weights(checks)
         skins.limit_threads(depsgraph)
-        batch.frame(scene, depsgraph)  # every skin of the scene, one library call (batch.py)
+        try:
+            batch.frame(scene, depsgraph)  # every skin of the scene, one library call (batch.py)
+        finally:
+            groups.clear()
         # This frame's writes are evaluated before Blender leaves the frame change, unseen by any handler.
         skins.forget_echoes()
     finally:

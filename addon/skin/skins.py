@@ -41,6 +41,8 @@ from ..core.native import SkinlabError
 # What invalidate() marks stale.
 WEIGHTS = "weights"    # rest positions, vertex-group weights and shape keys: read again, bind again only if changed
 REST = "rest"          # the rest positions only (a script or a tool moved them): one read, compared
+GROUPS = "groups"      # the weights may have been set by a script: read in bulk (groups.py), compared with the
+                       # bind's, bound again only if they differ (the driver reads them before the update)
 ARMATURE = "armature"  # the armature's rest: the bones' rest inverses again
 
 
@@ -161,6 +163,12 @@ class Skin:
         # (matrices, method, input state, plan key) of the last write: the same frame is not written twice
         self.last = None
         self.echo = False       # our last write will come back as a geometry update of the mesh: not an edit
+        # Why the weights are not known to be the vertex groups' own now (a geometry update of the mesh that could
+        # not be checked: a shape-key change with it, a render), or None; the status says so until a check.
+        self.unchecked = None
+        self.key_state = None   # the shape keys' frame_state() at the last write (None without keys)
+        self.canon = None       # (inputs, group map, CSR): the bind's weights in the bulk read's form
+        self.weight_checks = 0  # how often the weights were read back and compared (tests, the benchmark)
         self.mix = None         # the shape-key mix's buffer
         self._posed = None      # (mesh, armature) of the last pose(), evaluated: only to explain an error
         self.status = Status()
@@ -407,7 +415,10 @@ class Skin:
             stack.write_maps(mesh, result)
         else:
             output.write_positions(mesh, result)
-        self.echo = mesh == obj.data
+        # Only a write from the depsgraph handler comes back within the same evaluation; any other (Add, Rebind,
+        # a file opened) is seen at the next update, after whatever a script did in between: that update is
+        # checked as an edit (its rest and weights read back), never taken on trust.
+        self.echo = mesh == obj.data and _echoing[0]
 
     def update(self, obj, depsgraph, force=False, written=None):
         """The frame step for obj (an original mesh object with a Skinlab modifier): prepare, pose, deform and
@@ -471,10 +482,17 @@ class Skin:
             self.last = None
             return False
         self.last = frame
+        self.key_state = state if self.input == 'SHAPES' else (
+            self.keys.frame_state(obj, depsgraph) if self.keys is not None else None)
         st = self.status
         st.last_ms = (time.perf_counter() - t0) * 1000.0
         st.deform_count += 1
-        st.set("Skinning %d vertices with %d bones (%s)" % (st.vertices, st.bones, method))
+        if self.unchecked:
+            # Never claim what was not seen: a script may have set weights then (see driver.py).
+            st.set("Weights not checked since %s: skinning %d vertices with %d bones (%s); Rebind if a script set "
+                   "weights" % (self.unchecked, st.vertices, st.bones, method))
+        else:
+            st.set("Skinning %d vertices with %d bones (%s)" % (st.vertices, st.bones, method))
         if written is not None:
             written.add(mesh.as_pointer())
         return True
@@ -548,6 +566,8 @@ class Skin:
             self.inputs = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.groups_optional)
             self.signature = sig
             rebind = keys = True
+            self.stale.discard(GROUPS)
+            self.unchecked = None
         elif WEIGHTS in self.stale:
             new = Inputs.read(obj, arm, bulk_ok=not self.plan.envelopes, envelopes=self.plan.groups_optional)
             self.cor.check = True
@@ -555,6 +575,8 @@ class Skin:
             if new != self.inputs:
                 self.inputs = new
                 rebind = True
+            self.stale.discard(GROUPS)
+            self.unchecked = None
         elif REST in self.stale:
             rest = inputs.rest_positions(obj.data)
             if rest != self.inputs.rest:
@@ -564,9 +586,67 @@ class Skin:
             else:  # a key's Relative To or vertex group may have changed (the panel tags the mesh so)
                 keys = self.keys is not None and self.keys.structure != shapes.structure(obj)
         self.stale.discard(REST)
+        if GROUPS in self.stale:
+            self.stale.discard(GROUPS)
+            differ, loop = self._weights_differ(obj)
+            self.weight_checks += 1
+            if differ is None:
+                self.unchecked = "a geometry update whose weights could not be read back"
+            else:
+                self.unchecked = None
+            if differ:
+                # A script set weights: take them as a bind reads them (vertex order, zero weights kept).
+                if loop is not None:
+                    self.inputs = Inputs(self.inputs.bone_names, inputs.rest_positions(obj.data), *loop)
+                else:
+                    self.inputs = Inputs.read(obj, arm, bulk_ok=False, envelopes=self.plan.use_envelopes)
+                self.cor.check = True
+                rebind = keys = True
         if keys or (self.keys is None) != (shapes.key_of(obj.data) is None):
             self._read_keys(obj)
         return rebind
+
+    def _weights_differ(self, obj):
+        """(differ, influences): do obj's vertex groups now differ from the bind's weights? Compared with what the
+        driver read in bulk (groups.prefetch, for a big mesh with few groups), else read here vertex by vertex
+        (cheaper than the bulk read for most meshes, and no evaluation), then also returned to bind from.
+        differ is None where nothing could be read (not in Object Mode)."""
+        x = self.inputs
+        if obj.data.library is not None:
+            return False, None  # a linked mesh's weights come from its library: nothing in this file sets them
+        gmap = inputs.group_bone_map(obj, x.bone_names)
+        if not any(b >= 0 for b in gmap):
+            return False, None
+        bulk = groups.take(obj, gmap)
+        if bulk is not None:
+            return tuple(bulk) != self._canonical(gmap), None
+        if obj.mode != 'OBJECT':
+            return None, None
+        loop = inputs.influences(obj.data, gmap)
+        if x.ordered:  # both in each vertex's own order, zero weights kept: an order change counts (DQS's signs)
+            return loop != (x.offsets, x.bones, x.weights), loop
+        return canonical(loop, gmap, len(x.bone_names)) != (x.offsets, x.bones, x.weights), loop
+
+    def _canonical(self, gmap):
+        """The bind's weights as the bulk read gives them (see canonical()), made once a bind where they were read
+        vertex by vertex."""
+        x = self.inputs
+        if not x.ordered:
+            return (x.offsets, x.bones, x.weights)
+        key = tuple(gmap)
+        if self.canon is None or self.canon[0] is not x or self.canon[1] != key:
+            self.canon = (x, key, canonical((x.offsets, x.bones, x.weights), gmap, len(x.bone_names)))
+        return self.canon[2]
+
+    def keys_moved(self, obj, depsgraph):
+        """Have the shape-key values changed since the last write? (A geometry update of the mesh then may be
+        theirs alone: Blender lists the mesh as changed either way.)"""
+        if self.keys is None or self.last is None:
+            return False
+        try:
+            return self.keys.frame_state(obj, depsgraph) != self.key_state
+        except (RuntimeError, ReferenceError):
+            return True
 
     def _read_keys(self, obj):
         if self.keys is not None:
@@ -656,6 +736,23 @@ class Skin:
 # Called by Skin.update after a skin wrote its positions: hook(skin, obj, matrices, method, depsgraph). A hook may
 # deform again with the same matrices (skin.deform) and write its own attributes; it raises SkinlabError only.
 AFTER_WRITE = []
+
+# True while the depsgraph handler runs (driver.py): the writes made then are evaluated before it returns.
+_echoing = [False]
+
+
+def canonical(influences, gmap, n_bones):
+    """CSR influences read vertex by vertex (each vertex's own order, zero weights kept) in the bulk read's form:
+    group order within a vertex, zero weights dropped (one pass over the influences, then the library)."""
+    off, bones, weights = influences
+    read = [g for g, b in enumerate(gmap) if b >= 0]
+    column = {gmap[g]: i for i, g in enumerate(read)}
+    n = len(off) - 1
+    dense = [array('f', bytes(4 * n)) for _ in read]
+    for v in range(n):
+        for k in range(off[v], off[v + 1]):
+            dense[column[bones[k]]][v] = weights[k]
+    return tuple(native.sparsify(dense, n, native.uint_array(gmap[g] for g in read), n_bones))
 
 
 def is_render(depsgraph):

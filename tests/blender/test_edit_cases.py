@@ -96,6 +96,7 @@ class EditTest(unittest.TestCase):
     def test_rest_edit_by_script_shows_next_frame(self):
         rig.key_poses(self.arm, ((1, 0.2), (10, 1.0)))
         skinlab.add(self.obj, method='LBS')
+        bpy.context.view_layer.update()  # Add's own write comes back once, checked as an edit (driver.py)
         binds = skinlab.status(self.obj)["bind_count"]
         reads = []
         inputs = skinlab.skin.inputs
