@@ -284,7 +284,12 @@ class Skin:
         b = self.bind
         if b is None or not b.lazy_order or method == 'LBS':
             return
-        need = b.order_needed(native.context(), method, matrices)
+        try:
+            need = b.order_needed(native.context(), method, matrices)
+        except SkinlabError as ex:
+            if diagnose.is_value_error(ex):
+                return  # a bad pose (NaN, huge): the deform itself refuses it, naming the bone (diagnose.py)
+            raise
         if not need:
             return
         gmap = inputs.group_bone_map(obj, self.inputs.bone_names)
