@@ -21,6 +21,19 @@ check_summary() {
   fi
 }
 
+# One test program at the default SIMD level, then at avx2 and scalar: run_simd_levels NAME "what it tests".
+run_simd_levels() {
+  local name="$1" level
+  echo "== C tests of $2 (plain, then SKINLAB_SIMD=avx2 and scalar)"
+  build/tests/test_$name 2>&1 | tee "$OUT/$name.log"
+  check_summary "$OUT/$name.log" || return 1
+  for level in avx2 scalar; do
+    SKINLAB_SIMD=$level build/tests/test_$name > "$OUT/$name-$level.log" 2>&1 || { cat "$OUT/$name-$level.log"; return 1; }
+    check_summary "$OUT/$name-$level.log" || return 1
+    tail -n 1 "$OUT/$name-$level.log"
+  done
+}
+
 run_plain() {
   echo "== C tests (plain)"
   make -s -C csrc -j2 lib test
@@ -35,38 +48,10 @@ run_plain() {
     check_summary "$OUT/plain-$level.log"
     tail -n 1 "$OUT/plain-$level.log"
   done
-  echo "== C tests of BLEND and COR (plain, then SKINLAB_SIMD=avx2 and scalar)"
-  build/tests/test_methods 2>&1 | tee "$OUT/methods.log"
-  check_summary "$OUT/methods.log"
-  for level in avx2 scalar; do
-    SKINLAB_SIMD=$level build/tests/test_methods > "$OUT/methods-$level.log" 2>&1 || { cat "$OUT/methods-$level.log"; return 1; }
-    check_summary "$OUT/methods-$level.log"
-    tail -n 1 "$OUT/methods-$level.log"
-  done
-  echo "== C tests of the batch calls (plain, then SKINLAB_SIMD=avx2 and scalar)"
-  build/tests/test_batch 2>&1 | tee "$OUT/batch.log"
-  check_summary "$OUT/batch.log"
-  for level in avx2 scalar; do
-    SKINLAB_SIMD=$level build/tests/test_batch > "$OUT/batch-$level.log" 2>&1 || { cat "$OUT/batch-$level.log"; return 1; }
-    check_summary "$OUT/batch-$level.log"
-    tail -n 1 "$OUT/batch-$level.log"
-  done
-  echo "== C tests of shape keys and skl_deform_positions (plain, then SKINLAB_SIMD=avx2 and scalar)"
-  build/tests/test_shapes 2>&1 | tee "$OUT/shapes.log"
-  check_summary "$OUT/shapes.log"
-  for level in avx2 scalar; do
-    SKINLAB_SIMD=$level build/tests/test_shapes > "$OUT/shapes-$level.log" 2>&1 || { cat "$OUT/shapes-$level.log"; return 1; }
-    check_summary "$OUT/shapes-$level.log"
-    tail -n 1 "$OUT/shapes-$level.log"
-  done
-  echo "== C tests of the Armature modifier's stack (plain, then SKINLAB_SIMD=avx2 and scalar)"
-  build/tests/test_stack 2>&1 | tee "$OUT/stack.log"
-  check_summary "$OUT/stack.log"
-  for level in avx2 scalar; do
-    SKINLAB_SIMD=$level build/tests/test_stack > "$OUT/stack-$level.log" 2>&1 || { cat "$OUT/stack-$level.log"; return 1; }
-    check_summary "$OUT/stack-$level.log"
-    tail -n 1 "$OUT/stack-$level.log"
-  done
+  run_simd_levels methods "BLEND and COR" || return 1
+  run_simd_levels batch "the batch calls" || return 1
+  run_simd_levels shapes "shape keys and skl_deform_positions" || return 1
+  run_simd_levels stack "the Armature modifier's stack" || return 1
 }
 
 run_asan() {
