@@ -11,16 +11,16 @@ WARN := -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wsign-conversion
         -Wmissing-prototypes -Wcast-qual -Wvla -Wformat=2 -Wundef
 CFLAGS ?= -O2 -g
 ALL_CFLAGS := -std=c11 $(CFLAGS) $(WARN) -I$(REPO)/csrc/include -pthread
-SRCS := main.c mesh.c stream.c check.c cpu.c
+SRCS := main.c mesh.c stream.c check.c cpu.c util.c
 OBJS := $(SRCS:%.c=$(OBJ)/%.o)
 # bench_methods (BLEND, COR and the COR precompute): its own main, the shared mesh and stream code.
-METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o
+METHODS_OBJS := $(OBJ)/methods.o $(OBJ)/mesh.o $(OBJ)/stream.o $(OBJ)/util.o
 # bench_flags (the block kernels per library build; bench/run.sh flags)
-FLAGS_OBJS := $(OBJ)/flags.o $(OBJ)/mesh.o
+FLAGS_OBJS := $(OBJ)/flags.o $(OBJ)/mesh.o $(OBJ)/util.o
 # bench_instr (one case under callgrind; bench/run.sh instructions): needs valgrind's headers, so not in `all`
-INSTR_OBJS := $(OBJ)/instr.o $(OBJ)/mesh.o
+INSTR_OBJS := $(OBJ)/instr.o $(OBJ)/mesh.o $(OBJ)/util.o
 # bench_shapes (shape keys mixed, then skinned, against the same skin without keys).
-SHAPES_OBJS := $(OBJ)/shapes.o $(OBJ)/mesh.o $(OBJ)/cpu.o
+SHAPES_OBJS := $(OBJ)/shapes.o $(OBJ)/mesh.o $(OBJ)/cpu.o $(OBJ)/util.o
 
 .PHONY: all objects clean FORCE
 all: $(OUT)/bench_kernel $(OUT)/bench_methods $(OUT)/bench_flags $(OUT)/bench_shapes

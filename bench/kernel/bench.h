@@ -76,4 +76,12 @@ double bench_rand01(uint64_t *state); /* [0, 1) */
  * always follows the same neighbour). */
 void bench_shuffle(int *v, int n, uint64_t *state);
 
+/* util.c. The median of v[0..n) (v is sorted in place); *min gets the smallest when min is not NULL. */
+double bench_median_min(double *v, int n, double *min);
+void bench_sort(double *v, int n); /* ascending, in place */
+/* A --threads list such as "1,2" into threads[0..max): returns how many; exits 2 (naming prog) on a bad list. */
+int bench_parse_threads(const char *prog, const char *s, unsigned *threads, int max);
+/* A library call that failed: its message and code on stderr, then exit 1. */
+void bench_die_skl(const char *prog, const char *what, int32_t rc);
+
 #endif

@@ -17,12 +17,6 @@
 
 #define MAX_RUNS 101
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 int main(int argc, char **argv)
 {
     size_t n = 500000;
@@ -70,7 +64,7 @@ int main(int argc, char **argv)
                     if (r >= 0)
                         t[r] = 1e3 * (bench_thread_cpu() - c0);
                 }
-                qsort(t, (size_t)runs, sizeof *t, cmp_double);
+                bench_sort(t, runs);
                 const unsigned simd = skl_context_simd(ctx[l]);
                 printf("%s %s %s %s %.4f\n", label, method == SKL_METHOD_LBS ? "LBS" : "DQS",
                        normals ? "positions+normals" : "positions",

@@ -19,6 +19,8 @@
 
 #include "skinlab.h"
 
+#define DIE(what, rc) bench_die_skl("bench", what, rc)
+
 #ifndef BENCH_CFLAGS
 #define BENCH_CFLAGS "unknown"
 #endif
@@ -100,47 +102,6 @@ static int g_n_results;
 static check_row g_checks[16];
 static int g_n_checks;
 
-static void die_skl(const char *what, int32_t rc)
-{
-    fprintf(stderr, "bench: %s failed: %s (%d)\n", what, skl_result_string(rc), (int)rc);
-    exit(1);
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median(double *v, int n)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-static double min_of(const double *v, int n)
-{
-    double m = v[0];
-    for (int i = 1; i < n; i++)
-        m = v[i] < m ? v[i] : m;
-    return m;
-}
-
-static void parse_threads(const char *s, options *o)
-{
-    o->n_threads = 0;
-    while (*s && o->n_threads < MAX_THREADS) {
-        char *end;
-        unsigned long t = strtoul(s, &end, 10);
-        if (end == s || t < 1 || t > 256) {
-            fprintf(stderr, "bench: bad --threads list\n");
-            exit(2);
-        }
-        o->threads[o->n_threads++] = (unsigned)t;
-        s = *end == ',' ? end + 1 : end;
-    }
-}
-
 static options parse_args(int argc, char **argv)
 {
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
@@ -158,7 +119,7 @@ static options parse_args(int argc, char **argv)
         else if (!strcmp(a, "--runs"))
             o.runs = atoi(v);
         else if (!strcmp(a, "--threads"))
-            parse_threads(v, &o);
+            o.n_threads = bench_parse_threads("bench", v, o.threads, MAX_THREADS);
         else if (!strcmp(a, "--skin"))
             o.skin = v;
         else if (!strcmp(a, "--out"))
@@ -188,12 +149,12 @@ static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out, skl_bind 
                                      m->bones, m->weights, m->n_bones, NULL, &b);
         t[r] = 1e3 * (bench_now() - t0);
         if (rc != SKL_OK)
-            die_skl("skl_bind_create", rc);
+            DIE("skl_bind_create", rc);
         if (*out)
             skl_bind_destroy(*out);
         *out = b;
     }
-    mi->bind_ms[with_normals] = median(t, 3);
+    mi->bind_ms[with_normals] = bench_median_min(t, 3, NULL);
     mi->bind_bytes[with_normals] = skl_bind_memory_bytes(*out);
     mi->influences = skl_bind_influence_count(*out);
     skl_bind_options so;
@@ -203,7 +164,7 @@ static void bind_mesh(mesh_info *mi, int with_normals, skl_bind **out, skl_bind 
     int32_t rc = skl_bind_create(m->n_vertices, m->positions, with_normals ? m->normals : NULL, m->offsets, m->bones,
                                  m->weights, m->n_bones, &so, out_strongest);
     if (rc != SKL_OK)
-        die_skl("skl_bind_create", rc);
+        DIE("skl_bind_create", rc);
 }
 
 static double max_abs_diff(const float *a, const float *b, size_t n)
@@ -223,7 +184,7 @@ static skl_context *make_context(unsigned threads, uint32_t flags)
     skl_context *c = NULL;
     int32_t rc = skl_context_create(threads, flags, &c);
     if (rc != SKL_OK)
-        die_skl("skl_context_create", rc);
+        DIE("skl_context_create", rc);
     if (skl_context_threads(c) != threads) {
         fprintf(stderr, "bench: asked for %u threads, the context has %u\n", threads, skl_context_threads(c));
         exit(1);
@@ -236,7 +197,7 @@ static void deform_or_die(skl_context *ctx, const skl_bind *b, int method, const
 {
     int32_t rc = skl_deform(ctx, b, method, mtx, nb, pos, nrm, n);
     if (rc != SKL_OK)
-        die_skl("skl_deform", rc);
+        DIE("skl_deform", rc);
 }
 
 /* Reference check, thread-count invariance at every level and each forced level's difference to the default kernels,
@@ -342,7 +303,9 @@ static void run_group(int mi_index, const mesh_info *mi, const skl_bind *b, cons
     }
     double stream_ms[2], stream_min[2], stream_cpu[2];
     for (int c = 0; c < n_cases; c++) {
-        const double mn = min_of(t[c], runs), md = median(t[c], runs), cpu = threads == 1 ? median(tc[c], runs) : 0.0;
+        double mn;
+        const double md = bench_median_min(t[c], runs, &mn);
+        const double cpu = threads == 1 ? bench_median_min(tc[c], runs, NULL) : 0.0;
         if (c < 2) {
             stream_ms[c] = md, stream_min[c] = mn, stream_cpu[c] = cpu;
             continue;

@@ -19,6 +19,8 @@
 
 #include "skinlab.h"
 
+#define DIE(what, rc) bench_die_skl("bench_methods", what, rc)
+
 #define MAX_RUNS 101
 #define MAX_THREADS 8
 #define N_POSES 4
@@ -55,25 +57,6 @@ typedef struct pre_row {
     int runs;
 } pre_row;
 
-static void die_skl(const char *what, int32_t rc)
-{
-    fprintf(stderr, "bench_methods: %s failed: %s (%d)\n", what, skl_result_string(rc), (int)rc);
-    exit(1);
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median_min(double *v, int n, double *min)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    *min = v[0];
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 static options parse_args(int argc, char **argv)
 {
     const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
@@ -87,17 +70,7 @@ static options parse_args(int argc, char **argv)
         else if (!strcmp(a, "--out")) o.out_dir = v;
         else if (!strcmp(a, "--precompute-only")) o.precompute_only = atoi(v);
         else if (!strcmp(a, "--threads")) {
-            o.n_threads = 0;
-            for (const char *s = v; *s && o.n_threads < MAX_THREADS;) {
-                char *end;
-                const unsigned long t = strtoul(s, &end, 10);
-                if (end == s || t < 1 || t > 256) {
-                    fprintf(stderr, "bench_methods: bad --threads list\n");
-                    exit(2);
-                }
-                o.threads[o.n_threads++] = (unsigned)t;
-                s = *end == ',' ? end + 1 : end;
-            }
+            o.n_threads = bench_parse_threads("bench_methods", v, o.threads, MAX_THREADS);
         } else {
             fprintf(stderr, "usage: bench_methods [--vertices N] [--small N] [--runs R] [--threads 1,2] [--out DIR]\n");
             exit(2);
@@ -147,7 +120,7 @@ static skl_bind *bind_tree(const bench_mesh *m, int normals, float blend, const 
     skl_bind *b = NULL;
     const int32_t rc = skl_bind_create(m->n_vertices, m->positions, normals ? m->normals : NULL, m->offsets, m->bones,
                                        m->weights, m->n_bones, &o, &b);
-    if (rc != SKL_OK) die_skl("skl_bind_create", rc);
+    if (rc != SKL_OK) DIE("skl_bind_create", rc);
     return b;
 }
 
@@ -161,11 +134,11 @@ static pre_row time_precompute(const bench_mesh *m, const uint32_t *tri, size_t 
         const double t0 = bench_now();
         const int32_t rc = skl_bind_compute_cor(ctx, b, n_tri, tri, 0.0f, 0.0f);
         t[r] = bench_now() - t0;
-        if (rc != SKL_OK) die_skl("skl_bind_compute_cor", rc);
+        if (rc != SKL_OK) DIE("skl_bind_compute_cor", rc);
     }
     skl_bind_destroy(b);
     pre_row p = {m->n_vertices, n_tri, threads, 0.0, 0.0, runs};
-    p.median_s = median_min(t, runs, &p.min_s);
+    p.median_s = bench_median_min(t, runs, &p.min_s);
     return p;
 }
 
@@ -208,16 +181,16 @@ static row time_kernels(const bench_mesh *m, const skl_bind *b, const skl_bind *
                                                                              : k;
                 const int32_t rc =
                     skl_deform(ctx, bk, method, k == KIND_SCALED ? stretched : mtx, m->n_bones, pos, nrm, n);
-                if (rc != SKL_OK) die_skl("skl_deform", rc);
+                if (rc != SKL_OK) DIE("skl_deform", rc);
             }
             if (r >= 0) t[k][r] = 1e3 * (bench_now() - t0);
         }
         free(stretched);
     }
     row w = {normals, threads, {0}, {0}};
-    for (int k = 0; k < N_KINDS; k++) w.median_ms[k] = median_min(t[k], runs, &w.min_ms[k]);
+    for (int k = 0; k < N_KINDS; k++) w.median_ms[k] = bench_median_min(t[k], runs, &w.min_ms[k]);
     double nt_min;
-    const double nt = median_min(t_nt, runs, &nt_min);
+    const double nt = bench_median_min(t_nt, runs, &nt_min);
     if (bench_stream_has_nontemporal(s) && nt < w.median_ms[KIND_STREAM]) { /* the faster variant is the limit */
         w.median_ms[KIND_STREAM] = nt;
         w.min_ms[KIND_STREAM] = nt_min;
@@ -240,7 +213,7 @@ int main(int argc, char **argv)
     skl_context *ctx[MAX_THREADS];
     for (int i = 0; i < o.n_threads; i++) {
         const int32_t rc = skl_context_create(o.threads[i], 0, &ctx[i]);
-        if (rc != SKL_OK) die_skl("skl_context_create", rc);
+        if (rc != SKL_OK) DIE("skl_context_create", rc);
     }
     printf("methods benchmark: threads");
     for (int i = 0; i < o.n_threads; i++) printf(" %u", o.threads[i]);
@@ -312,7 +285,7 @@ int main(int argc, char **argv)
         skl_bind *b = bind_tree(&m, nr, 0.5f, NULL), *bp = bind_tree(&m, nr, 0.0f, paint),
                  *br = bind_tree(&m, nr, 0.0f, region);
         const int32_t rc = skl_bind_compute_cor(ctx[o.n_threads - 1], b, n_tri, tri, 0.0f, 0.0f);
-        if (rc != SKL_OK) die_skl("skl_bind_compute_cor", rc);
+        if (rc != SKL_OK) DIE("skl_bind_compute_cor", rc);
         for (int ti = 0; ti < o.n_threads; ti++) {
             row *w = &rows[n_rows++];
             *w = time_kernels(&m, b, bp, br, nr, ctx[ti], o.threads[ti], poses, o.runs);

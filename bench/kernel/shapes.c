@@ -25,6 +25,8 @@
 
 #include "skinlab.h"
 
+#define DIE(what, rc) bench_die_skl("bench_shapes", what, rc)
+
 #define MAX_RUNS 201
 #define MAX_THREADS 8
 #define N_POSES 4
@@ -49,25 +51,6 @@ typedef struct row {
     double ratio; /* median over the rounds of (keys on / keys off) in the same round: the target's figure */
 } row;
 
-static void die_skl(const char *what, int32_t rc)
-{
-    fprintf(stderr, "bench_shapes: %s failed: %s (%d)\n", what, skl_result_string(rc), (int)rc);
-    exit(1);
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    const double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double median_min(double *v, int n, double *min)
-{
-    qsort(v, (size_t)n, sizeof *v, cmp_double);
-    *min = v[0];
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 static options parse_args(int argc, char **argv)
 {
     const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
@@ -82,17 +65,7 @@ static options parse_args(int argc, char **argv)
         else if (!strcmp(a, "--runs")) o.runs = atoi(v);
         else if (!strcmp(a, "--out")) o.out_dir = v;
         else if (!strcmp(a, "--threads")) {
-            o.n_threads = 0;
-            for (const char *s = v; *s && o.n_threads < MAX_THREADS;) {
-                char *end;
-                const unsigned long t = strtoul(s, &end, 10);
-                if (end == s || t < 1 || t > 256) {
-                    fprintf(stderr, "bench_shapes: bad --threads list\n");
-                    exit(2);
-                }
-                o.threads[o.n_threads++] = (unsigned)t;
-                s = *end == ',' ? end + 1 : end;
-            }
+            o.n_threads = bench_parse_threads("bench_shapes", v, o.threads, MAX_THREADS);
         } else {
             fprintf(stderr, "usage: bench_shapes [--vertices N] [--keys K] [--active A] [--share S] [--runs R] "
                             "[--threads 1,2] [--out DIR]\n");
@@ -116,7 +89,7 @@ static skl_shapes *make_keys(const bench_mesh *m, const options *o, uint64_t *rn
     const size_t n = m->n_vertices, run = (size_t)(o->share * (double)n);
     skl_shapes *s = NULL;
     int32_t rc = skl_shapes_create(n, m->positions, o->n_keys, &s);
-    if (rc != SKL_OK) die_skl("skl_shapes_create", rc);
+    if (rc != SKL_OK) DIE("skl_shapes_create", rc);
     float *key = malloc(3 * n * sizeof(float)), *w = malloc(n * sizeof(float));
     if (!key || !w) exit(1);
     *moved = 0;
@@ -130,7 +103,7 @@ static skl_shapes *make_keys(const bench_mesh *m, const options *o, uint64_t *rn
             w[v] = (float)sin(M_PI * (double)(v - start + 1) / (double)(run + 1));
         }
         rc = skl_shapes_set_key(s, k, key, m->positions, (k & 1) ? w : NULL, n);
-        if (rc != SKL_OK) die_skl("skl_shapes_set_key", rc);
+        if (rc != SKL_OK) DIE("skl_shapes_set_key", rc);
         *moved += skl_shapes_key_vertices(s, k);
     }
     free(key);
@@ -175,7 +148,7 @@ static row time_row(const bench_mesh *m, const skl_bind *b, skl_shapes *s, const
             double t2 = bench_now();
             rc |= skl_shapes_mix(ctx, s, val, nk, mix, n);
             double t3 = bench_now();
-            if (rc != SKL_OK) die_skl("a timed call", rc);
+            if (rc != SKL_OK) DIE("a timed call", rc);
             a += t1 - t0;
             c += t2 - t1;
             d += t3 - t2;
@@ -189,10 +162,10 @@ static row time_row(const bench_mesh *m, const skl_bind *b, skl_shapes *s, const
     }
     row w = {method, threads, 0, 0, 0, 0, 0, 0, 0};
     double unused;
-    w.ratio = median_min(t_ratio, o->runs, &unused);
-    w.off_ms = median_min(t_off, o->runs, &w.off_min);
-    w.on_ms = median_min(t_on, o->runs, &w.on_min);
-    w.mix_ms = median_min(t_mix, o->runs, &w.mix_min);
+    w.ratio = bench_median_min(t_ratio, o->runs, &unused);
+    w.off_ms = bench_median_min(t_off, o->runs, &w.off_min);
+    w.on_ms = bench_median_min(t_on, o->runs, &w.on_min);
+    w.mix_ms = bench_median_min(t_mix, o->runs, &w.mix_min);
     free(mix);
     free(out);
     return w;
@@ -207,21 +180,21 @@ static double check(const bench_mesh *m, const skl_bind *b, skl_shapes *s, const
     float *mix = bench_alloc(3 * n * sizeof(float)), *got = bench_alloc(3 * n * sizeof(float));
     float *want = bench_alloc(3 * n * sizeof(float));
     int32_t rc = skl_shapes_mix(ctx, s, values, o->n_keys, mix, n);
-    if (rc != SKL_OK) die_skl("skl_shapes_mix", rc);
+    if (rc != SKL_OK) DIE("skl_shapes_mix", rc);
     /* the mix moves only where an active key's region lies: compare to the basis elsewhere, and its size */
     double moved = 0.0;
     for (size_t i = 0; i < 3 * n; i++) moved = fmax(moved, fabs((double)mix[i] - m->positions[i]));
     skl_bind *at_mix = NULL;
     rc = skl_bind_create(n, mix, NULL, m->offsets, m->bones, m->weights, nb, NULL, &at_mix);
-    if (rc != SKL_OK) die_skl("skl_bind_create", rc);
+    if (rc != SKL_OK) DIE("skl_bind_create", rc);
     *bitwise = 1;
     for (int method = SKL_METHOD_LBS; method <= SKL_METHOD_DQS; method++) {
         rc = skl_deform_positions(ctx, b, method, poses, nb, mix, got, n);
         rc |= skl_deform(ctx, at_mix, method, poses, nb, want, NULL, n);
-        if (rc != SKL_OK) die_skl("check deform", rc);
+        if (rc != SKL_OK) DIE("check deform", rc);
         *bitwise &= memcmp(got, want, 3 * n * sizeof(float)) == 0;
         rc = skl_deform_shapes(ctx, b, method, poses, nb, s, values, o->n_keys, got, n);
-        if (rc != SKL_OK) die_skl("skl_deform_shapes", rc);
+        if (rc != SKL_OK) DIE("skl_deform_shapes", rc);
         *bitwise &= memcmp(got, want, 3 * n * sizeof(float)) == 0;
     }
     skl_bind_destroy(at_mix);
@@ -251,12 +224,12 @@ int main(int argc, char **argv)
     float *poses = bench_poses(m.n_bones, N_POSES, m.extent, SEED);
     skl_bind *b = NULL;
     int32_t rc = skl_bind_create(m.n_vertices, m.positions, NULL, m.offsets, m.bones, m.weights, m.n_bones, NULL, &b);
-    if (rc != SKL_OK) die_skl("skl_bind_create", rc);
+    if (rc != SKL_OK) DIE("skl_bind_create", rc);
 
     skl_context *ctx[MAX_THREADS];
     for (int i = 0; i < o.n_threads; i++) {
         rc = skl_context_create(o.threads[i], 0, &ctx[i]);
-        if (rc != SKL_OK) die_skl("skl_context_create", rc);
+        if (rc != SKL_OK) DIE("skl_context_create", rc);
     }
     const char *simd = skl_context_simd(ctx[0]) == SKL_SIMD_AVX512 ? "avx512"
                        : skl_context_simd(ctx[0]) == SKL_SIMD_AVX2 ? "avx2"
