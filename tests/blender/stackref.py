@@ -1,4 +1,4 @@
-"""Scenes and checks shared by the stack tests (test_stack_deformers.py, test_armature_options.py): deform-only
+"""Scenes and checks shared by the stack tests (test_stack_*.py, test_armature_options.py): deform-only
 modifiers before the Armature modifier that Skinlab stands in for, and that modifier's own options.
 
 The reference is Blender's own stack on the same frames: every modifier as the test set it up, the stood-in Armature
@@ -8,6 +8,8 @@ mesh's bounding-box diagonal. Each check also proves it could fail: the feature 
 more than 1e-3 of the diagonal (so ignoring it would fail), the frames move the mesh, and Preserve Volume changes it.
 Needs bpy (import it from a Blender test only).
 """
+import math
+
 import bpy
 
 import reference as ref
@@ -16,6 +18,60 @@ TOL = ref.TOL
 N_POSED = 8  # frames 1..8 have their own random pose
 HELD = (9, 10, 11, 12)  # frames whose pose is frame 8's: only the deformers' own animation moves the mesh there
 FRAMES = tuple(range(1, N_POSED + 1)) + HELD
+
+
+def ramp(lo, hi, n=len(FRAMES)):
+    """n values from lo to hi and back a little: each frame, the held ones included, gets its own value."""
+    return [lo + (hi - lo) * math.sin(0.5 * math.pi * k / (n - 1)) for k in range(n)]
+
+
+def mask_group(obj, name="Mask"):
+    """A group whose weight rises along the tube (0 at the bottom ring, 1 at the top); every 4th vertex left out."""
+    g = obj.vertex_groups.new(name=name)
+    zs = [v.co.z for v in obj.data.vertices]
+    lo, hi = min(zs), max(zs)
+    for i, z in enumerate(zs):
+        if i % 4 != 3:
+            g.add([i], (z - lo) / (hi - lo), 'REPLACE')
+    return g
+
+
+def envelopes(arm, head=0.25, tail=0.35, dist=0.5):
+    for i, b in enumerate(arm.data.bones):
+        b.head_radius, b.tail_radius, b.envelope_distance = head, tail, dist
+        b.envelope_weight = 1.0 - 0.15 * i
+
+
+def displace(obj, lo=0.05, hi=0.3):
+    d = obj.modifiers.new("Displace", 'DISPLACE')
+    d.texture = bpy.data.textures.new("Noise", 'CLOUDS')
+    d.direction = 'NORMAL'
+    before_armature(obj, d)
+    key_values(obj, 'modifiers["Displace"].strength', ramp(lo, hi))
+    return d
+
+
+def other_rig(obj, arm, seed=5):
+    """A second armature object over the same bone names, posed on its own, with its Armature modifier first."""
+    arm2 = arm.copy()
+    arm2.data = arm.data.copy()
+    arm2.animation_data_clear()
+    arm2.name = "OtherRig"
+    bpy.context.scene.collection.objects.link(arm2)
+    ref.keyframe_random_poses(arm2, FRAMES, seed=seed, scale=False, max_angle=0.5)
+    m = obj.modifiers.new("First", 'ARMATURE')
+    m.object = arm2
+    move_to(obj, m, 0)
+    return m
+
+
+def setter(owner, attr, off_value):
+    """A stackref.check `without` that sets owner.attr to off_value (off) and back (on)."""
+    on_value = getattr(owner, attr)
+
+    def without(on):
+        setattr(owner, attr, on_value if on else off_value)
+    return without
 
 
 def tube(seed=11, name="Tube", **kw):

@@ -24,61 +24,10 @@ import unittest  # noqa: E402
 
 import bpy  # noqa: E402
 
-import reference as ref  # noqa: E402
 import stackref  # noqa: E402
-from stackref import FRAMES  # noqa: E402
-from test_stack_deformers import ramp  # noqa: E402
+from stackref import displace, envelopes, mask_group, other_rig, ramp, setter  # noqa: E402
 
 skinlab = None
-
-
-def mask_group(obj, name="Mask"):
-    """A group whose weight rises along the tube (0 at the bottom ring, 1 at the top); every 4th vertex left out."""
-    g = obj.vertex_groups.new(name=name)
-    zs = [v.co.z for v in obj.data.vertices]
-    lo, hi = min(zs), max(zs)
-    for i, z in enumerate(zs):
-        if i % 4 != 3:
-            g.add([i], (z - lo) / (hi - lo), 'REPLACE')
-    return g
-
-
-def envelopes(arm, head=0.25, tail=0.35, dist=0.5):
-    for i, b in enumerate(arm.data.bones):
-        b.head_radius, b.tail_radius, b.envelope_distance = head, tail, dist
-        b.envelope_weight = 1.0 - 0.15 * i
-
-
-def displace(obj, lo=0.05, hi=0.3):
-    d = obj.modifiers.new("Displace", 'DISPLACE')
-    d.texture = bpy.data.textures.new("Noise", 'CLOUDS')
-    d.direction = 'NORMAL'
-    stackref.before_armature(obj, d)
-    stackref.key_values(obj, 'modifiers["Displace"].strength', ramp(lo, hi))
-    return d
-
-
-def other_rig(obj, arm, seed=5):
-    """A second armature object over the same bone names, posed on its own, with its Armature modifier first."""
-    arm2 = arm.copy()
-    arm2.data = arm.data.copy()
-    arm2.animation_data_clear()
-    arm2.name = "OtherRig"
-    bpy.context.scene.collection.objects.link(arm2)
-    ref.keyframe_random_poses(arm2, FRAMES, seed=seed, scale=False, max_angle=0.5)
-    m = obj.modifiers.new("First", 'ARMATURE')
-    m.object = arm2
-    stackref.move_to(obj, m, 0)
-    return m
-
-
-def setter(owner, attr, off_value):
-    """A stackref.check `without` that sets owner.attr to off_value (off) and back (on)."""
-    on_value = getattr(owner, attr)
-
-    def without(on):
-        setattr(owner, attr, on_value if on else off_value)
-    return without
 
 
 class ArmatureOptions(unittest.TestCase):

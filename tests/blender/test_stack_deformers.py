@@ -21,14 +21,9 @@ import bpy  # noqa: E402
 
 import reference as ref  # noqa: E402
 import stackref  # noqa: E402
-from stackref import FRAMES  # noqa: E402
+from stackref import FRAMES, ramp  # noqa: E402
 
 skinlab = None
-
-
-def ramp(lo, hi, n=len(FRAMES)):
-    """n values from lo to hi and back a little: each frame, the held ones included, gets its own value."""
-    return [lo + (hi - lo) * math.sin(0.5 * math.pi * k / (n - 1)) for k in range(n)]
 
 
 def toggler(*mods):

@@ -21,8 +21,7 @@ import bpy  # noqa: E402
 import reference as ref  # noqa: E402
 import stackref  # noqa: E402
 from stackref import FRAMES  # noqa: E402
-from test_armature_options import displace, other_rig, setter  # noqa: E402
-from test_stack_deformers import ramp  # noqa: E402
+from stackref import displace, other_rig, ramp, setter  # noqa: E402
 
 skinlab = None
 LIB = os.path.join(common.SCRATCH, "stack_override_library.blend")

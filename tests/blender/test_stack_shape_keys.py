@@ -17,8 +17,7 @@ import unittest  # noqa: E402
 import bpy  # noqa: E402
 
 import stackref  # noqa: E402
-from test_armature_options import displace, envelopes, mask_group, other_rig, setter  # noqa: E402
-from test_stack_deformers import ramp  # noqa: E402
+from stackref import displace, envelopes, mask_group, other_rig, ramp, setter  # noqa: E402
 
 skinlab = None
 
