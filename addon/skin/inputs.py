@@ -24,18 +24,21 @@ def find_armature(obj):
     return None, None
 
 
-def deformed_meshes(scene, arm):
-    """The scene's mesh objects arm deforms: through an Armature modifier, an armature parent, or Skinlab standing
-    in for either."""
-    out = []
+def iter_deformed_meshes(scene, arm):
+    """The scene's mesh objects arm deforms, one at a time: through an Armature modifier, an armature parent, or
+    Skinlab standing in for either. (An operator's poll stops at the first that qualifies.)"""
     for obj in scene.objects:
         if obj.type != 'MESH':
             continue
         s = obj.skinlab
         if (s.armature == arm or s.saved_object == arm or find_armature(obj)[0] == arm
                 or any(m.type == 'ARMATURE' and m.object == arm for m in obj.modifiers)):
-            out.append(obj)
-    return out
+            yield obj
+
+
+def deformed_meshes(scene, arm):
+    """The scene's mesh objects arm deforms, as a list."""
+    return list(iter_deformed_meshes(scene, arm))
 
 
 def armature_modifier_for(obj, arm):

@@ -8,31 +8,33 @@ from ..core.native import SkinlabError
 from ..skin import inputs, output, skins
 
 
-def targets(context, skinned=None):
-    """The meshes an operator acts on: the selected meshes and the active one; an armature (selected or active)
-    brings every mesh of the scene it deforms. skinned: True / False keeps only those with / without Skinlab."""
+def iter_targets(context, skinned=None):
+    """The meshes an operator acts on, each once: the selected meshes and the active one; an armature (selected or
+    active) brings every mesh of the scene it deforms. skinned: True / False keeps only those with / without Skinlab.
+    A generator, so that a poll (run at every redraw) stops at the first one instead of walking the whole scene."""
     picked = list(context.selected_objects or ())
     if context.object is not None and context.object not in picked:
         picked.append(context.object)
-    out = []
+    seen = set()
     for obj in picked:
-        if obj.type == 'MESH':
-            out.append(obj)
-        elif obj.type == 'ARMATURE':
-            out.extend(inputs.deformed_meshes(context.scene, obj))
-    seen, result = set(), []
-    for obj in out:
-        key = obj.as_pointer()
-        if key in seen:
-            continue
-        seen.add(key)
-        if skinned is None or (output.find_modifier(obj) is not None) == skinned:
-            result.append(obj)
-    return result
+        found = (obj,) if obj.type == 'MESH' else (
+            inputs.iter_deformed_meshes(context.scene, obj) if obj.type == 'ARMATURE' else ())
+        for mesh in found:
+            key = mesh.as_pointer()
+            if key in seen:
+                continue
+            seen.add(key)
+            if skinned is None or (output.find_modifier(mesh) is not None) == skinned:
+                yield mesh
+
+
+def targets(context, skinned=None):
+    """iter_targets as a list."""
+    return list(iter_targets(context, skinned))
 
 
 def _poll(cls, context, skinned):
-    if targets(context, skinned):
+    if next(iter_targets(context, skinned), None) is not None:
         return True
     if hasattr(cls, "poll_message_set"):  # 3.0+
         cls.poll_message_set("Select a mesh, or the armature of a character" if skinned is not True

@@ -70,6 +70,23 @@ class CharacterTest(unittest.TestCase):
             self.assertFalse(self.skinned(obj))
             self.assertTrue(obj.modifiers["Armature"].show_viewport)
 
+    def test_poll_follows_the_targets(self):
+        # The buttons' poll: from the armature, Add while a mesh it deforms has no Skinlab, Remove and Rebind
+        # once one has it; nothing selected, none of them.
+        select([], None)
+        self.assertFalse(bpy.ops.skinlab.add.poll())
+        select([self.arm], self.arm)
+        self.assertTrue(bpy.ops.skinlab.add.poll())
+        self.assertFalse(bpy.ops.skinlab.remove.poll())
+        self.assertFalse(bpy.ops.skinlab.rebind.poll())
+        select([self.meshes[1]], self.meshes[1])
+        bpy.ops.skinlab.add()
+        select([self.arm], self.arm)
+        self.assertTrue(bpy.ops.skinlab.remove.poll())
+        self.assertTrue(bpy.ops.skinlab.rebind.poll())
+        select([self.eyes], self.eyes)  # another rig's mesh, not skinned
+        self.assertFalse(bpy.ops.skinlab.remove.poll())
+
     def test_selected_meshes(self):
         body, shirt = self.meshes
         select([body, shirt, self.eyes], body)
