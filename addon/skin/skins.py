@@ -502,10 +502,13 @@ class Skin:
             written.add(mesh.as_pointer())
         return True
 
-    def free(self):
+    def _close_bind(self):
         if self.bind is not None:
             self.bind.close()
         self.bind = None
+
+    def free(self):
+        self._close_bind()
         if self.keys is not None:
             self.keys.close()
         self.keys = None
@@ -711,7 +714,7 @@ class Skin:
             self.bind_rest = (rest if sp.to_mesh is None
                               else native.transform_points(rest, mathutil.matrix34(sp.to_mesh.inverted_safe())))
             self.bind_x = at
-        self.free()
+        self._close_bind()  # the bind only: the shape keys stay (their basis is the inputs' rest, not the bind)
         self.last = None
         offsets, bones, weights = ((self.bind_weights or (x.offsets, x.bones, x.weights)) if self.bbone is None else
                                    (self.bbone.offsets, self.bbone.bones, self.bbone.weights))
