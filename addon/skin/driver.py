@@ -14,10 +14,12 @@ change.
 Frame changes and pose edits go through batch.frame: one pose read an armature and one library call for every skin
 that can take it (batch.py); the others, and every skin the first time or after a change, through update().
 
-Our own attribute write triggers one more depsgraph update; it finds the same bone matrices as last time and stops
-there, so there is no loop. A re-entry guard covers the rest. That update lists the mesh as changed: the skin
-remembers it wrote (Skin.echo), and any other geometry update of the mesh (a script moving vertices, a shape-key
-setting) makes it read its rest positions again, one bulk read, with no read at all on the frames in between.
+Our own attribute write from a handler tags the mesh inside Blender's update, and Blender evaluates it in a second
+pass of that update that calls no handler (checked on 3.4.1, 4.3.2 and 5.2.2), so it never comes back as a change
+and there is no loop; a re-entry guard covers the rest. A write from elsewhere (Add, Rebind, undo, a file opened)
+comes back at the next update, which is checked like an edit. Any geometry update of the mesh in Object Mode (a
+script moving vertices or shape-key points, a shape-key setting) makes the skin read its rest positions again, one
+bulk read, with no read at all on the frames in between.
 
 Weights set by a script (`vertex_groups[...].add` / `.remove` in Object Mode) tag the mesh the same way, so such an
 update also reads the weights back and the skin binds again only if they differ from its bind's (_check_weights,
@@ -167,8 +169,6 @@ def on_depsgraph_update(scene, depsgraph=None):
                 skin = skins.get(obj)
                 if obj.mode == 'WEIGHT_PAINT':
                     skin.invalidate(skins.WEIGHTS)  # a brush stroke: re-read the weights
-                elif skin.echo:
-                    skin.echo = False  # our own write coming back
                 elif obj.mode == 'OBJECT':
                     _edited(obj, skin, depsgraph, checks)  # a script, a tool or a shape-key setting
             elif obj.mode == 'OBJECT' and skins.peek(obj) is not None and skins.peek(obj).unchecked:
@@ -185,11 +185,9 @@ def on_depsgraph_update(scene, depsgraph=None):
             if checks:
                 _check_weights(checks)
             skins.limit_threads(depsgraph)
-            skins._echoing[0] = True
             try:
                 batch.frame(scene, depsgraph, only=touched_keys)
             finally:
-                skins._echoing[0] = False
                 groups.clear()  # a read no skin took must not serve a later bind
     finally:
         _busy = False
@@ -208,16 +206,14 @@ def on_frame_change(scene, depsgraph=None):
             _busy = False
             _take_on_pending()
             _busy = True
-        # A mesh this frame evaluated as changed was edited since the last frame (a script, then frame_set),
-        # unless it is a write of ours from a depsgraph handler that no handler has seen come back yet.
+        # A mesh this frame evaluated as changed was edited since the last frame (a script, then frame_set), or
+        # written by Add, Rebind or undo since (checked the same way).
         _, geometry = _updated_keys(depsgraph)
         checks = []
         for obj in skinned_objects(scene) if geometry else ():
             if _key(obj.data) in geometry and obj.mode == 'OBJECT':
-                skin = skins.get(obj)
-                if not skin.echo:
-                    _edited(obj, skin, depsgraph, checks)
-                    batch.forget(skins.key_of(obj))
+                _edited(obj, skins.get(obj), depsgraph, checks)
+                batch.forget(skins.key_of(obj))
         if checks:
             _check_weights(checks)
         skins.limit_threads(depsgraph)
@@ -225,8 +221,6 @@ def on_frame_change(scene, depsgraph=None):
             batch.frame(scene, depsgraph)  # every skin of the scene, one library call (batch.py)
         finally:
             groups.clear()
-        # This frame's writes are evaluated before Blender leaves the frame change, unseen by any handler.
-        skins.forget_echoes()
     finally:
         _busy = False
 

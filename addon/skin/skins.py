@@ -162,7 +162,6 @@ class Skin:
         self.last_mode = None
         # (matrices, method, input state, plan key) of the last write: the same frame is not written twice
         self.last = None
-        self.echo = False       # our last write will come back as a geometry update of the mesh: not an edit
         # Why the weights are not known to be the vertex groups' own now (a geometry update of the mesh that could
         # not be checked: a shape-key change with it, a render), or None; the status says so until a check.
         self.unchecked = None
@@ -411,19 +410,16 @@ class Skin:
         return native.transform_points(self.tmp, mathutil.matrix34(self.space.to_mesh), out)
 
     def write(self, obj, result):
-        """Put result() where Skinlab's modifier reads it: positions, or an AFFINE plan's maps. The write comes
-        back to the depsgraph handler as a geometry update of the mesh, which must not read as an edit of the rest:
-        echo says so (the frame-change handler clears it, as Blender evaluates what a frame handler wrote without
-        telling any handler)."""
+        """Put result() where Skinlab's modifier reads it: positions, or an AFFINE plan's maps. A write from a
+        handler (depsgraph update, frame change) is evaluated by Blender's second pass of that same update, which
+        runs no handler, so it never comes back as an edit; any other (Add, Rebind, a file opened, undo) is seen
+        at the next update, after whatever a script did in between, and that update is checked as an edit (its
+        rest, weights and shape keys read back), never taken on trust."""
         mesh = output.target_mesh(obj)  # obj's own, or its helper's (a linked or shared mesh)
         if self.plan.output == stack.AFFINE:
             stack.write_maps(mesh, result)
         else:
             output.write_positions(mesh, result)
-        # Only a write from the depsgraph handler comes back within the same evaluation; any other (Add, Rebind,
-        # a file opened) is seen at the next update, after whatever a script did in between: that update is
-        # checked as an edit (its rest and weights read back), never taken on trust.
-        self.echo = mesh == obj.data and _echoing[0]
 
     def update(self, obj, depsgraph, force=False, written=None):
         """The frame step for obj (an original mesh object with a Skinlab modifier): prepare, pose, deform and
@@ -494,8 +490,8 @@ class Skin:
         st.deform_count += 1
         if self.unchecked:
             # Never claim what was not seen: a script may have set weights then (see driver.py).
-            st.set("Weights not checked since %s: skinning %d vertices with %d bones (%s); Rebind if a script set "
-                   "weights" % (self.unchecked, st.vertices, st.bones, method))
+            st.set("Weights and shape keys not checked since %s: skinning %d vertices with %d bones (%s); Rebind if "
+                   "a script set weights or key points" % (self.unchecked, st.vertices, st.bones, method))
         else:
             st.set("Skinning %d vertices with %d bones (%s)" % (st.vertices, st.bones, method))
         if written is not None:
@@ -610,6 +606,10 @@ class Skin:
                     self.inputs = Inputs.read(obj, arm, bulk_ok=False, envelopes=self.plan.use_envelopes)
                 self.cor.check = True
                 rebind = keys = True
+            # A script may have moved a key's points (key_blocks[...].data[i].co, then mesh.update()): that tags
+            # the mesh as a weight edit does, so the keys are read again with the weights (the values alone are
+            # read every frame).
+            keys = keys or self.keys is not None
         if keys or (self.keys is None) != (shapes.key_of(obj.data) is None):
             self._read_keys(obj)
         return rebind
@@ -745,9 +745,6 @@ class Skin:
 # deform again with the same matrices (skin.deform) and write its own attributes; it raises SkinlabError only.
 AFTER_WRITE = []
 
-# True while the depsgraph handler runs (driver.py): the writes made then are evaluated before it returns.
-_echoing = [False]
-
 
 def canonical(influences, gmap, n_bones):
     """CSR influences read vertex by vertex (each vertex's own order, zero weights kept) in the bulk read's form:
@@ -859,12 +856,6 @@ def invalidate_all():
     for s in _skins.values():
         s.invalidate(WEIGHTS, ARMATURE)
         s.last = None
-
-
-def forget_echoes():
-    """A frame change evaluates what our writes tagged without telling the depsgraph handler: no write is pending."""
-    for s in _skins.values():
-        s.echo = False
 
 
 def clear():

@@ -150,7 +150,7 @@ class WeightsByScript(unittest.TestCase):
         bpy.context.view_layer.update()
         st = skinlab.status(self.obj)
         self.assertFalse(st["status"].startswith("Skinning"), st["status"])
-        self.assertIn("Weights not checked since a shape-key change", st["status"])
+        self.assertIn("Weights and shape keys not checked since a shape-key change", st["status"])
         self.assertFalse(st["error"])
         # The next update that can be checked reads the weights back: the result is Blender's again.
         self.arm.pose.bones["upper"].rotation_euler.x += 0.2
