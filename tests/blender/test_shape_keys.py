@@ -195,6 +195,42 @@ class ShapeKeyTest(unittest.TestCase):
         got, _ = self.assertMatches('LBS', "after a Sculpt Mode round trip")
         self.assertGreater(rig.max_error(got, before) / self.diag, 1e-3)
 
+    def test_a_new_bind_skins_the_keys_at_once(self):
+        # A bone renamed binds again within the update it comes with; that update's write skins the key mix too,
+        # not the rest (soak: tests/soak/found/bone_rename_new_name.py). Keys that no animation moves: nothing
+        # else updates the mesh after that write.
+        self.key.animation_data_clear()
+        skinlab.add(self.obj, method='DQS')
+        bpy.context.scene.frame_set(10)
+        binds = skinlab.status(self.obj)["bind_count"]
+        self.arm.data.bones["lower"].name = "shin"
+        bpy.context.view_layer.update()
+        self.assertIn("shin", self.obj.vertex_groups)
+        self.assertGreater(skinlab.status(self.obj)["bind_count"], binds)
+        got = rig.evaluated(self.obj)  # before the reference, whose modifier toggles update the skin again
+        err = rig.max_error(got, rig.blender_reference(self.obj, 'DQS')) / self.diag
+        self.assertLessEqual(err, rig.TOL['DQS'], "after a bone rename: %.3g of the diagonal off Blender's" % err)
+        self.assertMatches('DQS', "after a bone rename")
+
+    def test_scaled_dqs_pose_binds_again_with_the_keys(self):
+        # A scaled bone under DQS binds again with its rest frames before the deform (Skin._ready): the keys stay
+        # (soak: tests/soak/found/object_transform_after_bone_add.py raised an AttributeError in the handler).
+        skinlab.add(self.obj, method='DQS')
+        bpy.context.scene.frame_set(10)
+        self.arm.pose.bones["lower"].scale = (1.2, 0.9, 1.3)
+        self.obj.location.x += 0.4
+        bpy.context.view_layer.update()
+        got = rig.evaluated(self.obj)
+        st = skinlab.status(self.obj)
+        self.assertFalse(st["error"], st["status"])
+        # What shows is the skin of the key mix, as a skin bound afresh computes it ...
+        skinlab.skin.skins.drop(self.obj)
+        fresh = skinlab.deform(self.obj)
+        self.assertLessEqual(rig.max_error(got, fresh) / self.diag, 1e-6)
+        # ... and Blender's (3.4 splits a scaled bone in Preserve Volume another way: test_reference_scaled_dqs.py)
+        if bpy.app.version >= (4, 3, 0):
+            self.assertMatches('DQS', "a scaled bone, the object moved")
+
     def test_absolute_keys_are_refused(self):
         self.key.use_relative = False
         with self.assertRaisesRegex(SkinlabError, "absolute shape keys .*turn Relative on"):

@@ -1,12 +1,15 @@
-"""Soak reproducer (open): a new deform bone with a vertex group of its name (weights set by script) after Add: not
-picked up, status Skinning. Owner: dropin3.
+"""Soak reproducer (fixed): a new deform bone with a vertex group of its name (weights set by script) after Add: not
+picked up, status Skinning.
+
+Cause: Skin._make_bind closed the shape keys with the old bind, so the first deform after a new bind (bones
+renamed, deleted or added; a scaled DQS pose) skinned the rest instead of the key mix, or raised.
 
 Divergence at bone_add (pair 2).
 
 0.0235 of the diagonal off the twin (vertex 19, LBS); status 'Skinning 80 vertices with 4 bones (LBS)' (says skinning: a status that lies)
 
 Found on Blender 5.2.2, seed 71039350, step 10 of the session; shrunk to 2 steps (19 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/bone_add_with_group.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/bone_add_with_group.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os

@@ -1,12 +1,15 @@
-"""Soak reproducer (open): a new bone (with its group) before Add, a pose edit of it, then the object moved: off 0.43
-(DQS), status Skinning. Owner: dropin3.
+"""Soak reproducer (fixed): a new bone (with its group) before Add, a pose edit of it, then the object moved: off 0.43
+(DQS), status Skinning.
+
+Cause: Skin._make_bind closed the shape keys with the old bind, so the first deform after a new bind (bones
+renamed, deleted or added; a scaled DQS pose) skinned the rest instead of the key mix, or raised.
 
 Divergence at object_transform (pair 4).
 
 0.426 of the diagonal off the twin (vertex 37, DQS); status 'Skinning 104 vertices with 5 bones (DQS)' (says skinning: a status that lies)
 
 Found on Blender 4.3.2, seed 2, step 252 of the session; shrunk to 4 steps (60 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/object_transform_after_bone_add.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/object_transform_after_bone_add.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os

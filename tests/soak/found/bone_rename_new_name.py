@@ -1,12 +1,15 @@
-"""Soak reproducer (open): a deform bone renamed by script to a new name right after Add (found on 5.2 by the long run;
-tests/soak/found/bone_rename_detached.py passes): Skinlab's result is off, status Skinning. Owner: dropin3.
+"""Soak reproducer (fixed): a deform bone renamed by script to a new name right after Add (found on 5.2 by the long run;
+tests/soak/found/bone_rename_detached.py passes): Skinlab's result is off, status Skinning.
+
+Cause: Skin._make_bind closed the shape keys with the old bind, so the first deform after a new bind (bones
+renamed, deleted or added; a scaled DQS pose) skinned the rest instead of the key mix, or raised.
 
 Divergence at bone_rename (pair 2).
 
 0.0198 of the diagonal off the twin (vertex 0, DQS); status 'Skinning 80 vertices with 3 bones (DQS)' (says skinning: a status that lies)
 
 Found on Blender 5.2.2, seed 370022903, step 5 of the session; shrunk to 2 steps (9 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/bone_rename_new_name.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/bone_rename_new_name.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os
