@@ -238,6 +238,19 @@ class ShapeKeyTest(unittest.TestCase):
         self.assertIsNone(skinlab.skin.output.find_modifier(self.obj))
         self.assertTrue(self.obj.modifiers["Armature"].show_viewport)
 
+    def test_a_fresh_bind_writes_the_keys_at_once(self):
+        # Rebind (as a file opened or the add-on enabled again) binds and writes in one update: that first write
+        # skins the key mix already, not the shape of the rest. Read before anything updates the scene again.
+        skinlab.add(self.obj, method='DQS')
+        bpy.context.scene.frame_set(13)
+        skinlab.rebind(self.obj)
+        self.assertEqual(skinlab.skin.skins.peek(self.obj).input, 'SHAPES')
+        written = array('f', bytes(12 * len(self.obj.data.vertices)))
+        self.obj.data.attributes[skinlab.skin.output.ATTRIBUTE].data.foreach_get("vector", written)
+        ref = rig.blender_reference(self.obj, 'DQS')
+        err = rig.max_error(written, ref) / self.diag
+        self.assertLessEqual(err, rig.TOL['DQS'], "the write of Rebind: %.3g of the diagonal off Blender's" % err)
+
     def test_deform_reads_the_frame(self):
         # skinlab.deform (scripts, the bake) skins the same mix the modifier shows.
         skinlab.add(self.obj, method='LBS')

@@ -1,12 +1,16 @@
-"""Soak reproducer (open): link_override, Add, the add-on off and on, then a pose edit: off, status Skinning. Owner:
-dropin3.
+"""Soak reproducer: link_override, Add, the add-on off and on, then a pose edit: off, status Skinning.
+
+Cause: a skin's first bind dropped the shape keys it had just read (the bind's cleanup closed them too), so the one
+update that binds and writes (the add-on enabled again, a file opened, Rebind) skinned the rest's shape without the
+keys; the second update would have read them again. Fixed by 83c7782 (shapes4, the same cause): a new bind keeps the
+shape keys.
 
 Divergence at pose_edit (pair 3).
 
 0.0579 of the diagonal off the twin (vertex 34, DQS); status 'Skinning 56 vertices with 6 bones (DQS)' (says skinning: a status that lies)
 
 Found on Blender 5.2.2, seed 325721268, step 139 of the session; shrunk to 4 steps (41 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/override_add_toggle_pose.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/override_add_toggle_pose.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os
