@@ -184,6 +184,10 @@ def remove(obj):
     obj = _mesh_object(obj)
     mod = output.find_modifier(obj)
     had = mod is not None
+    if mod is not None and obj.skinlab.handed_over:
+        # Still handed over to Blender's modifier (the add-on was off, or a file was written so, and no update has
+        # taken it back yet): take it back first, so that the eye below is the one the user set on Skinlab's.
+        output.take_back(obj)
     if mod is not None and output.stood_in_modifier(obj) is not None:
         # ... and back: the Armature modifier shows where Skinlab's showed (its eye is the one the user saw).
         obj.skinlab.saved_show_viewport, obj.skinlab.saved_show_render = mod.show_viewport, mod.show_render

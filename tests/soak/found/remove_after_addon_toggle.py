@@ -1,12 +1,16 @@
-"""Soak reproducer (open): Add, the add-on disabled and enabled (a pose edit meanwhile), then Remove: Blender's own
-skinning does not come back. Owner: dropin3.
+"""Soak reproducer: Add, the add-on disabled and enabled (a pose edit meanwhile), then Remove: Blender's own
+skinning does not come back.
+
+Cause: in a background session nothing had updated since the add-on was enabled, so the object was still handed
+over to Blender's modifier (Skinlab's modifier off), and Remove gave the Armature modifier the eye of Skinlab's,
+off. Fixed: Remove takes a handed-over object back first.
 
 Divergence at skin_remove (pair 1).
 
 0.683 of the diagonal off the twin (vertex 96, DQS) with Skinlab off (the skin side should be Blender's own skinning again)
 
 Found on Blender 5.2.2, seed 71039350, step 17 of the session; shrunk to 3 steps (22 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/remove_after_addon_toggle.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/remove_after_addon_toggle.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os
