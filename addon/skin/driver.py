@@ -5,7 +5,8 @@ change.
 - depsgraph_update_post: viewport posing, moving objects, the method changing, weight painting.
 - frame_change_post: scrubbing, playback and `blender -b -a` renders (there the depsgraph is the render one, so the
   pose is read from the evaluated armature).
-- undo_post / redo_post: the attribute in the undo step may predate the pose: re-check weights and re-deform.
+- undo_post / redo_post: the attribute in the undo step may predate the pose: re-check weights and re-deform; an
+  undo step written while the add-on was off is taken back from Blender's modifier.
 - load_post: a new file: forget every bind, take back what the save handed over, deform every skinned object.
 - save_pre / save_post: a file is written with Blender's own Armature modifier showing the pose (hand_over in
   output.py), so that it opens animated where the add-on is not installed; the add-on takes it back after the
@@ -234,6 +235,9 @@ def on_undo(scene, *args):
         return
     _busy = True
     try:
+        # An undo step written while the add-on was off (or by a save) holds objects handed over to Blender's
+        # modifier: with the add-on on, Skinlab takes them back, as after enabling it.
+        take_back_all()
         batch.frame(bpy.context.scene, bpy.context.evaluated_depsgraph_get(), force=True)
     except Exception as ex:  # never let a handler traceback escape into Blender's undo
         print("Skinlab: after undo:", ex)

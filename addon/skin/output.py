@@ -264,9 +264,11 @@ def add_modifier(obj, arm_mod):
     return mod
 
 
-def stood_in_modifier(obj):
+def stood_in_modifier(obj, shown=False):
     """The Armature modifier Skinlab stands in for on obj, or None. Found by name; a modifier renamed since is found
-    by its persistent id (Blender 4.2+) or, before that, by its place in the stack, and the name is updated."""
+    by its persistent id (Blender 4.2+) or, before that, by its place in the stack, and the name is updated.
+    shown: the modifier may show (a file handed over to it, hand_over): then the one found by id or place must
+    deform by the rig Skinlab took from it instead."""
     s = obj.skinlab
     name = s.armature_modifier
     if not name:
@@ -279,7 +281,13 @@ def stood_in_modifier(obj):
         found = next((m for m in obj.modifiers if getattr(m, "persistent_uid", 0) == s.armature_modifier_uid), None)
     elif 0 <= s.armature_modifier_index < len(obj.modifiers):
         found = obj.modifiers[s.armature_modifier_index]
-    if found is None or found.type != 'ARMATURE' or found.show_viewport or found.show_render:
+    if found is None or found.type != 'ARMATURE':
+        return None
+    if shown:
+        rigs = {r for r in (s.saved_object, s.armature) if r is not None}
+        if found.object is not None and found.object not in rigs:
+            return None  # another rig's modifier took its place
+    elif found.show_viewport or found.show_render:
         return None  # an Armature modifier that shows is not the one Skinlab turned off
     s.armature_modifier = found.name
     return found
@@ -389,7 +397,7 @@ def take_back(obj):
     again and the Armature modifier is off (and detached, if it was) as before."""
     s = obj.skinlab
     mod = find_modifier(obj)
-    arm_mod = stood_in_modifier_even_shown(obj)
+    arm_mod = stood_in_modifier(obj, shown=True)
     if not s.handed_over or mod is None:
         return False
     mod.show_viewport, mod.show_render = s.live_show_viewport, s.live_show_render
@@ -401,13 +409,6 @@ def take_back(obj):
     s.detached = False
     s.handed_over = False
     return True
-
-
-def stood_in_modifier_even_shown(obj):
-    """stood_in_modifier, also while it shows (a file handed over to Blender's modifier)."""
-    name = obj.skinlab.armature_modifier
-    mod = obj.modifiers.get(name) if name else None
-    return mod if mod is not None and mod.type == 'ARMATURE' else stood_in_modifier(obj)
 
 
 def remove_modifier(obj):

@@ -1,12 +1,18 @@
-"""Soak reproducer (open): link_override, add-on off and on, the Armature modifier renamed, undo, Remove: Blender's own
-skinning is not back (off 0.17). Owner: dropin3.
+"""Soak reproducer: link_override, add-on off and on, the Armature modifier renamed, undo, Remove: Blender's own
+skinning is not back (off 0.17).
+
+Cause: while the add-on is off, Blender's Armature modifier shows (handed over); renamed then, the take-back did not
+find it (by id or place, a modifier that shows was taken for another one), so Skinlab's modifier came back on over a
+live Armature modifier (skinned twice), and an undo step written while the add-on was off stayed handed over. Fixed:
+the take-back finds the renamed modifier (it must deform by Skinlab's rig), undo takes handed-over objects back,
+Remove takes one back before it reads the eye.
 
 Divergence at skin_remove (pair 2).
 
 0.168 of the diagonal off the twin (vertex 152, LBS) with Skinlab off (the skin side should be Blender's own skinning again)
 
 Found on Blender 3.4.1, seed 3, step 348 of the session; shrunk to 6 steps (62 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/override_toggle_rename_undo_remove.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/override_toggle_rename_undo_remove.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os
