@@ -180,6 +180,8 @@ def frame_stats():
 
 def remove(obj):
     """Remove Skinlab from obj: its modifier and attribute go, the Armature modifier comes back as it was.
+    (A Skinlab modifier that came with a library override's character, added in the library file, is turned off
+    instead: an override cannot delete its library's modifiers. Add turns it on again.)
     Returns True if there was something to remove."""
     obj = _mesh_object(obj)
     mod = output.find_modifier(obj)
@@ -192,7 +194,10 @@ def remove(obj):
         # ... and back: the Armature modifier shows where Skinlab's showed (its eye is the one the user saw).
         obj.skinlab.saved_show_viewport, obj.skinlab.saved_show_render = mod.show_viewport, mod.show_render
     output.restore(obj)
-    output.remove_modifier(obj)
+    if mod is not None and output.from_library(obj, mod):
+        output.put_to_sleep(obj, mod)  # the override cannot delete its library's modifier: it goes off
+    else:
+        output.remove_modifier(obj)
     if obj.mode != 'EDIT' and not output.needs_helper(obj):
         output.remove_attribute(obj.data)
         stack.remove_maps(obj.data)

@@ -220,12 +220,44 @@ def node_group():
 
 
 def find_modifier(obj):
-    """obj's Skinlab modifier, or None."""
+    """obj's Skinlab modifier, or None (also while Remove left it off in a library override: dormant_modifier)."""
+    mod = _any_modifier(obj)
+    return None if mod is not None and _is_dormant(obj, mod) else mod
+
+
+def _any_modifier(obj):
     for mod in obj.modifiers:
         if mod.type == 'NODES' and _valid_group(mod.node_group):
             return mod
     mod = obj.modifiers.get(MODIFIER)
     return mod if mod is not None and mod.type == 'NODES' else None
+
+
+def from_library(obj, mod):
+    """Does mod come from the library of obj, a library override? (Skinlab was added in the library file.) An
+    override cannot delete such a modifier: a file saved without it opens with its stack mangled (a copy of the
+    modifier after it added, the deleted one back; checked on 3.4.1 and 5.2.2)."""
+    return obj.override_library is not None and bool(getattr(mod, "is_override_data", False))
+
+
+def _is_dormant(obj, mod):
+    return from_library(obj, mod) and obj.skinlab.dormant
+
+
+def dormant_modifier(obj):
+    """The Skinlab modifier of obj's library that Remove turned off (it cannot delete it), or None."""
+    mod = _any_modifier(obj)
+    return mod if mod is not None and _is_dormant(obj, mod) else None
+
+
+def put_to_sleep(obj, mod):
+    """Remove for a Skinlab modifier from obj's library: it stays, off, reading no helper, until Add turns it on
+    again; Skinlab is off for obj (find_modifier says None)."""
+    mod.show_viewport = mod.show_render = False
+    if mod.node_group is not None and mod.node_group.get(_HELPER_MARK) is not None:
+        mod.node_group = node_group()  # the helper goes: its node group may go with it
+    obj.skinlab.dormant = True
+    remove_helper(obj)
 
 
 def move_modifier(obj, mod, index):
@@ -247,6 +279,11 @@ def add_modifier(obj, arm_mod):
     group reads the helper's attribute."""
     mod = find_modifier(obj)
     if mod is None:
+        mod = dormant_modifier(obj)
+        if mod is not None:  # the library's own, which Remove turned off: on again
+            obj.skinlab.dormant = False
+            mod.show_viewport = mod.show_render = True
+    if mod is None:
         mod = obj.modifiers.new(MODIFIER, 'NODES')
     helper = helper_of(obj)
     want = helper_node_group(helper) if helper is not None else None
@@ -255,7 +292,7 @@ def add_modifier(obj, arm_mod):
             mod.node_group = want
     elif mod.node_group is None or not _valid_group(mod.node_group) or mod.node_group.get(_HELPER_MARK) is not None:
         mod.node_group = node_group()
-    if arm_mod is not None:
+    if arm_mod is not None and not from_library(obj, mod):  # the library's stays where the library put it
         mods = list(obj.modifiers)
         target = mods.index(arm_mod) + 1
         if mods.index(mod) < target:

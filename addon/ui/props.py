@@ -76,6 +76,9 @@ class SkinlabObjectSettings(bpy.types.PropertyGroup):
     saved_show_viewport: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
     saved_show_render: bpy.props.BoolProperty(default=True, options={'HIDDEN'}, override=_OVERRIDE)
     saved_object: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'}, override=_OVERRIDE)
+    # Remove turned off the Skinlab modifier this object's library gave it (an override cannot delete it): that
+    # modifier is not Skinlab's any more until Add turns it on again (output.dormant_modifier).
+    dormant: bpy.props.BoolProperty(options={'HIDDEN'}, override=_OVERRIDE)
     # The local object whose mesh holds the result when this object's mesh is linked (library overrides).
     helper: bpy.props.PointerProperty(type=bpy.types.Object, options={'HIDDEN'}, override=_OVERRIDE)
 

@@ -27,10 +27,13 @@ def empty_file():
         bpy.data.libraries.remove(lib)
 
 
-def write_library(extra=False):
-    """The rig in a collection "Character", saved as LIB (extra: with one more object in it, for a resync)."""
+def write_library(extra=False, skinned=None):
+    """The rig in a collection "Character", saved as LIB (extra: with one more object in it, for a resync;
+    skinned: a method, to save it with Skinlab added in the library file)."""
     empty_file()
     obj, arm = rig.build_rig()
+    if skinned:
+        skinlab.add(obj, method=skinned)
     coll = bpy.data.collections.new("Character")
     bpy.context.scene.collection.children.link(coll)
     for o in (obj, arm):
@@ -131,6 +134,48 @@ class OverrideTest(unittest.TestCase):
         self.obj, self.arm = scene_character()
         rig.pose_rig(self.arm, 0.6)
         self.assertMatches('DQS', "after a resync")
+
+    def test_skinlab_added_in_the_library(self):
+        # Skinlab was added in the library file: its modifier comes with the character. An override cannot delete
+        # a modifier of its library (the file would open with its stack mangled), so Remove turns it off and
+        # gives the Armature modifier back; Add turns the same modifier on again.
+        write_library(skinned='DQS')
+        self.obj, self.arm = link_character()
+        library_stack = [m.name for m in self.obj.modifiers]
+        self.assertIn("Skinlab", library_stack)
+        rig.pose_rig(self.arm, 0.8)
+        self.assertTrue(skinlab.remove(self.obj))
+        st = skinlab.status(self.obj)
+        self.assertFalse(st["active"], st)
+        self.assertEqual([m.name for m in self.obj.modifiers], library_stack)
+        sk = self.obj.modifiers["Skinlab"]
+        self.assertFalse(sk.show_viewport or sk.show_render)
+        arm_mod = self.obj.modifiers["Armature"]
+        self.assertTrue(arm_mod.show_viewport and arm_mod.show_render)
+        self.assertEqual(arm_mod.object, self.arm)
+        self.assertIsNone(self.obj.skinlab.helper)
+        # Blender's modifier with its own setting (Preserve Volume off, as build_rig makes it).
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), rig.blender_reference(self.obj, 'LBS')), 1e-6)
+        self.assertFalse(skinlab.remove(self.obj), "removed twice")
+        skinlab.add(self.obj, method='LBS')
+        self.assertEqual([m.name for m in self.obj.modifiers], library_stack, "Add made another modifier")
+        self.assertTrue(sk.show_viewport and sk.show_render)
+        self.assertFalse(arm_mod.show_viewport)
+        rig.pose_rig(self.arm, 1.1)
+        self.assertMatches('LBS', "added again")
+        self.assertTrue(skinlab.remove(self.obj))
+        bpy.ops.wm.save_as_mainfile(filepath=SHOT)
+        bpy.ops.wm.open_mainfile(filepath=SHOT)
+        self.obj, self.arm = scene_character()
+        self.assertEqual([m.name for m in self.obj.modifiers], library_stack, "the stack after reopening")
+        self.assertFalse(skinlab.status(self.obj)["active"])
+        arm_mod = self.obj.modifiers["Armature"]
+        self.assertTrue(arm_mod.show_viewport and arm_mod.show_render)
+        self.assertEqual(arm_mod.object, self.arm)
+        rig.pose_rig(self.arm, 0.5)
+        got = rig.evaluated(self.obj)
+        self.assertGreater(rig.max_error(got, rig.rest(self.obj)) / self.diag, 0.05, "not posed")
+        self.assertLess(rig.max_error(got, rig.blender_reference(self.obj, 'LBS')), 1e-6)
 
     def test_linked_without_override_is_refused(self):
         empty_file()
