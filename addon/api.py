@@ -193,6 +193,7 @@ def remove(obj):
     if mod is not None and output.stood_in_modifier(obj) is not None:
         # ... and back: the Armature modifier shows where Skinlab's showed (its eye is the one the user saw).
         obj.skinlab.saved_show_viewport, obj.skinlab.saved_show_render = mod.show_viewport, mod.show_render
+    skins.catch_up_renames(obj)  # Blender's modifier comes back: its groups must name the bones as they are now
     output.restore(obj)
     if mod is not None and output.from_library(obj, mod):
         output.put_to_sleep(obj, mod)  # the override cannot delete its library's modifier: it goes off

@@ -132,6 +132,7 @@ def _restore_orphans(scene, ids):
             if output.was_applied(obj, skin.inputs.rest if skin is not None and skin.inputs is not None else None):
                 output.forget_stand_in(obj)
             else:
+                skins.catch_up_renames(obj)
                 output.restore(obj)
             skins.drop(obj)
 
@@ -261,6 +262,7 @@ def on_save_pre(*args):
     for obj in bpy.data.objects:
         if obj.type == 'MESH' and obj.library is None:
             try:
+                skins.catch_up_renames(obj)  # the file's Armature modifier reads the groups by the bones' names
                 output.hand_over(obj)
             except (RuntimeError, ReferenceError, AttributeError) as ex:
                 print("Skinlab: before saving, '%s': %s" % (obj.name, ex))
@@ -381,6 +383,7 @@ def unregister():
     try:
         for obj in bpy.data.objects:
             if obj.type == 'MESH' and obj.library is None:
+                skins.catch_up_renames(obj)
                 output.hand_over(obj)
     except (AttributeError, RuntimeError, ReferenceError) as ex:
         print("Skinlab: handing over to Blender's Armature modifier:", ex)

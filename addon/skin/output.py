@@ -330,6 +330,32 @@ def stood_in_modifier(obj, shown=False):
     return found
 
 
+_TMP_BONE = "__skinlab_rename__"
+
+
+def rename_as_blender(obj, arm_mod, arm, was, now):
+    """arm's bone `was` became `now`, and obj already has a vertex group `now`: rename obj's groups as Blender
+    would have through arm_mod, the Armature modifier Skinlab detached. Blender 3.4.1 and 4.3.2 give the group
+    `was` the name `now` too (two groups of one name, both the bone's: no script can make that), 5.2.2 leaves the
+    groups and warns (checked on the three; the versions between not). So Blender itself renames a bone `was` to
+    `now` once more, in a copy of the armature that only arm_mod uses for that moment. Its own two renames before,
+    through a name nothing refers to, rename no animation path (Blender renames a path only where the new one
+    resolves)."""
+    data = arm.data.copy()
+    tmp = None
+    try:
+        data.bones[now].name = _TMP_BONE
+        data.bones[_TMP_BONE].name = was
+        tmp = bpy.data.objects.new(_TMP_BONE, data)
+        arm_mod.object = tmp
+        data.bones[was].name = now
+    finally:
+        arm_mod.object = None
+        if tmp is not None:
+            bpy.data.objects.remove(tmp)
+        bpy.data.armatures.remove(data)
+
+
 def _remember(obj, arm_mod):
     s = obj.skinlab
     s.armature_modifier = arm_mod.name

@@ -428,6 +428,7 @@ class Skin:
         mod = output.find_modifier(obj)
         if mod is None:
             return False
+        self.catch_up_renames(obj)
         mode = obj.mode
         if mode == 'EDIT':
             self.invalidate(WEIGHTS)
@@ -542,21 +543,42 @@ class Skin:
     def follow_renames(self, obj, arm):
         """Rename obj's vertex groups after the bones renamed since the last look, as Blender does for a mesh whose
         Armature modifier uses the armature (Skinlab clears that modifier's armature, which keeps Blender from
-        doing it). A rename is a bone whose name changed in place while the others kept theirs. True if it
-        renamed a group."""
+        doing it). A rename is a bone whose name changed in place while the others kept theirs. Where the new name
+        is a group's already, Blender's versions differ: that rename is Blender's own (output.rename_as_blender).
+        True if it renamed a group."""
         names = [b.name for b in arm.data.bones]
         old, self.bone_list = self.bone_list, names
         if old is None or old == names or len(old) != len(names):
             return False
+        arm_mod = output.stood_in_modifier(obj)
+        if arm_mod is not None and arm_mod.object == arm:
+            return False  # not detached: Blender renamed the groups itself
         old_set, new_set = set(old), set(names)
         renamed = False
         for was, now in zip(old, names):
             if was != now and was not in new_set and now not in old_set:
                 vg = obj.vertex_groups.get(was)
-                if vg is not None and obj.vertex_groups.get(now) is None:
+                if vg is None:
+                    continue
+                if obj.vertex_groups.get(now) is None:
                     vg.name = now
-                    renamed = True
+                elif arm_mod is not None and arm_mod.object is None:
+                    output.rename_as_blender(obj, arm_mod, arm, was, now)
+                else:
+                    continue  # no detached Armature modifier: Blender renames nothing here
+                renamed = True
         return renamed
+
+    def catch_up_renames(self, obj):
+        """follow_renames() with obj's armature, before anything that may fail (a skin in an error state must
+        still follow the renames: Remove gives the groups back to Blender's modifier) or hand obj to Blender."""
+        try:
+            arm = obj.skinlab.armature
+            if arm is not None and arm.type == 'ARMATURE' and arm.data is not None and arm.mode != 'EDIT':
+                return self.follow_renames(obj, arm)
+        except (AttributeError, ReferenceError, RuntimeError):
+            pass
+        return False
 
     def _read_inputs(self, obj, arm):
         """Read the inputs if the signature changed or WEIGHTS or REST is stale, and the shape keys with them;
@@ -842,6 +864,12 @@ def get(obj):
     if s is None:
         s = _skins[k] = Skin(k)
     return s
+
+
+def catch_up_renames(obj):
+    """The bone renames obj's skin (if any) has not followed yet, followed now (before Remove or a hand-over)."""
+    s = peek(obj)
+    return s.catch_up_renames(obj) if s is not None else False
 
 
 def drop(obj):

@@ -50,6 +50,58 @@ class EditTest(unittest.TestCase):
         self.assertGreater(moved, 0.1)
         self.assertLess(rig.max_error(rig.evaluated(self.obj), ref), 1e-6)
 
+    def twin(self):
+        """The same mesh and rig under Blender's own Armature modifier, attached: Blender renames its groups."""
+        twin = self.obj.copy()
+        twin.data = self.obj.data.copy()
+        bpy.context.scene.collection.objects.link(twin)
+        return twin
+
+    def test_bone_rename_to_a_group_name_as_blender(self):
+        # The new name is a vertex group's already: Blender 3.4 and 4.3 rename the bone's group to it as well (two
+        # groups of one name, both the bone's), 5.2 leaves the groups; Skinlab's detached modifier does as Blender's
+        # (soak: tests/soak/found/bone_rename_to_group_name.py).
+        stray = self.obj.vertex_groups.new(name="stray")
+        stray.add(list(range(0, len(self.obj.data.vertices), 5)), 0.7, 'REPLACE')
+        self.obj.modifiers["Armature"].use_deform_preserve_volume = True  # DQS on both sides, and after Remove
+        twin = self.twin()
+        skinlab.add(self.obj, method='DQS')
+        n_armatures, n_objects = len(bpy.data.armatures), len(bpy.data.objects)
+        self.arm.data.bones["upper"].name = "stray"
+        bpy.context.view_layer.update()
+        self.assertEqual([g.name for g in self.obj.vertex_groups], [g.name for g in twin.vertex_groups])
+        self.assertEqual((len(bpy.data.armatures), len(bpy.data.objects)), (n_armatures, n_objects))
+        self.assertIsNone(self.obj.modifiers["Armature"].object)  # still detached
+        err = rig.max_error(rig.evaluated(self.obj), rig.evaluated(twin)) / self.diag
+        self.assertLessEqual(err, rig.TOL['DQS'], "after the rename: %.3g of the diagonal off the twin" % err)
+        self.assertGreater(rig.max_error(rig.evaluated(twin), self.rest) / self.diag, 0.1)
+        skinlab.remove(self.obj)
+        bpy.context.view_layer.update()
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), rig.evaluated(twin)) / self.diag, 1e-6)
+
+    def test_bone_rename_in_an_error_state_then_remove(self):
+        # A skin in an error state (a weight-editing modifier before it) still follows a bone rename, so that Remove
+        # gives Blender's modifier groups that name the bones (soak: remove_after_modifier_add_bone_rename.py).
+        twin = self.twin()
+        skinlab.add(self.obj, method='LBS')
+        for o in (self.obj, twin):
+            m = o.modifiers.new("Weights", 'VERTEX_WEIGHT_EDIT')
+            m.vertex_group = "lower"
+            m.use_add = True
+            m.add_threshold = 0.2
+            while o.modifiers[0] != m:
+                bpy.context.view_layer.objects.active = o
+                bpy.ops.object.modifier_move_up(modifier=m.name)
+        bpy.context.view_layer.update()
+        self.assertTrue(skinlab.status(self.obj)["error"], skinlab.status(self.obj)["status"])
+        self.arm.data.bones["upper"].name = "forearm"
+        bpy.context.view_layer.update()
+        self.assertEqual([g.name for g in self.obj.vertex_groups], [g.name for g in twin.vertex_groups])
+        skinlab.remove(self.obj)
+        bpy.context.view_layer.update()
+        self.assertGreater(rig.max_error(rig.evaluated(twin), self.rest) / self.diag, 0.1)
+        self.assertLess(rig.max_error(rig.evaluated(self.obj), rig.evaluated(twin)) / self.diag, 1e-6)
+
     def test_apply_leaves_what_it_showed(self):
         # The twin: the same rig with Blender's Armature modifier applied.
         twin = self.obj.copy()

@@ -1,12 +1,14 @@
-"""Soak reproducer (open): a bone renamed and the method switched BEFORE Add, then Add: off, status Skinning. Owner:
-dropin3.
+"""Soak reproducer (fixed): a bone renamed and the method switched BEFORE Add, then Add: off, status Skinning.
+
+Cause: shapes4's 83c7782 (Skin._make_bind closed the shape keys with the old bind); fails at 209ca12 on 4.3.2
+only, passes on 3.4.1, 4.3.2, 5.2.2 since.
 
 Divergence at skin_add (pair 5).
 
 0.0393 of the diagonal off the twin (vertex 95, LBS); status 'Skinning 80 vertices with 3 bones (LBS)' (says skinning: a status that lies)
 
 Found on Blender 4.3.2, seed 7, step 94 of the session; shrunk to 3 steps (45 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/add_after_bone_rename.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/add_after_bone_rename.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os

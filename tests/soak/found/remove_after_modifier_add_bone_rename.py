@@ -1,12 +1,16 @@
-"""Soak reproducer (open): Add, a modifier added, a bone renamed, Remove: Blender's own skinning is not what it should
-be (off 0.023). Owner: dropin3.
+"""Soak reproducer (fixed): Add, a modifier added, a bone renamed, Remove: Blender's own skinning is not what it should
+be (off 0.023).
+
+Cause: a skin in an error state (the weight-editing modifier before it) never reached the step that follows bone
+renames, so the group kept the old name and Blender's modifier, given back at Remove, missed it. Fixed: every
+update, Remove, save and add-on disable follow the renames first (Skin.catch_up_renames).
 
 Divergence at skin_remove (pair 3).
 
 0.0232 of the diagonal off the twin (vertex 35, LBS) with Skinlab off (the skin side should be Blender's own skinning again)
 
 Found on Blender 3.4.1, seed 5, step 124 of the session; shrunk to 4 steps (64 shrink trials).
-Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/remove_after_modifier_add_bone_rename.py
+Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/found/remove_after_modifier_add_bone_rename.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
 """
 import os
