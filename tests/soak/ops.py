@@ -786,6 +786,11 @@ class ModifierRename:
         for o in (s, t):
             if p["name"] not in o.modifiers or p["to"] in o.modifiers:
                 raise NotApplicable("no such modifier, or name taken")
+            if o.modifiers[p["name"]].is_property_readonly("name"):
+                # A library override's modifier that comes from its library: the UI does not let a user rename
+                # it, and a script that does leaves a file Blender opens with the modifier twice (the twin's
+                # Armature modifier too; checked on 3.4.1, 4.3.2, 5.2.2).
+                raise NotApplicable("the name of a modifier from the library is read-only in an override")
         for o in (s, t):
             o.modifiers[p["name"]].name = p["to"]
 
