@@ -143,7 +143,8 @@ typedef struct skl_pool {
     skl_cond work_cv;
     skl_cond done_cv;
     uint64_t generation;
-    uint32_t pending;
+    uint32_t joined; /* workers inside the current call */
+    int open;        /* the current call still takes workers (until its caller ran out of chunks) */
     int stop;
     /* the current job */
     skl_kernel_fn fn;

@@ -26,10 +26,14 @@ static void worker_main(void *arg)
         while (!pool->stop && pool->generation == seen) skl_cond_wait(&pool->work_cv, &pool->mutex);
         if (pool->stop) break;
         seen = pool->generation;
+        /* Woken after the caller closed the call (it ran out of chunks first): nothing to do, and the job's
+         * arguments may be gone already. */
+        if (!pool->open) continue;
+        pool->joined++;
         skl_mutex_unlock(&pool->mutex);
         drain(pool);
         skl_mutex_lock(&pool->mutex);
-        if (--pool->pending == 0) skl_cond_signal(&pool->done_cv);
+        if (--pool->joined == 0) skl_cond_signal(&pool->done_cv);
     }
     skl_mutex_unlock(&pool->mutex);
 }
@@ -40,7 +44,8 @@ int32_t skl_pool_start(skl_pool *pool, uint32_t n_threads)
     pool->n_workers = 0;
     pool->threads = NULL;
     pool->generation = 0;
-    pool->pending = 0;
+    pool->joined = 0;
+    pool->open = 0;
     pool->stop = 0;
     pool->fn = NULL;
     pool->args = NULL;
@@ -106,12 +111,17 @@ void skl_pool_run(skl_pool *pool, skl_kernel_fn fn, const skl_kernel_args *args,
     pool->args = args;
     pool->n_chunks = n_chunks;
     atomic_store_explicit(&pool->next_chunk, 0, memory_order_relaxed);
-    pool->pending = pool->n_workers;
+    pool->joined = 0;
+    pool->open = 1;
     pool->generation++;
     skl_cond_broadcast(&pool->work_cv);
     skl_mutex_unlock(&pool->mutex);
     drain(pool);
+    /* Out of chunks: close the call, so that a worker not running yet (a busy machine: it may wait for a core for
+     * milliseconds) does not join it, and wait only for those that joined, which may still be in their last
+     * range. Which thread ran a chunk never changes its result. */
     skl_mutex_lock(&pool->mutex);
-    while (pool->pending > 0) skl_cond_wait(&pool->done_cv, &pool->mutex);
+    pool->open = 0;
+    while (pool->joined > 0) skl_cond_wait(&pool->done_cv, &pool->mutex);
     skl_mutex_unlock(&pool->mutex);
 }
