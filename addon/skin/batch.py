@@ -44,8 +44,8 @@ _batch = []    # the plans in _items, in order, as of the last call
 
 class _Arm:
     """One armature's pose this frame: matrices of every pose bone (column-major 16 floats each)."""
-    __slots__ = ("key", "n_pose", "buf", "last", "changed", "error", "frame_id", "arm_world", "rest", "deform",
-                 "rest_last")
+    __slots__ = ("key", "n_pose", "buf", "last", "changed", "error", "frame_id", "arm_world", "world", "rest",
+                 "deform", "rest_last")
 
     def __init__(self, key, n_pose):
         self.key = key
@@ -55,7 +55,7 @@ class _Arm:
         self.changed = True
         self.error = None
         self.frame_id = -1
-        self.arm_world = None
+        self.arm_world = self.world = None
         self.rest = array('f', bytes(64 * n_pose))
         self.deform = array('b', bytes(n_pose))
         self.rest_last = None
@@ -65,7 +65,7 @@ class Plan:
     """A skin on the fast path: what the batch needs of it, made once from its bind entry."""
     __slots__ = ("key", "entry", "bind", "obj", "mesh", "arm", "arm_key", "mod_name", "method", "mode",
                  "n_modifiers", "placement", "render", "bone_map", "rest_inv", "to_mesh", "to_arm", "matrices", "out",
-                 "source", "item", "status", "n_vertices")
+                 "source", "item", "status", "n_vertices", "target", "world", "arm_world")
 
     def __init__(self, key, entry, obj, arm, mod, method, render):
         self.key = key
@@ -80,7 +80,13 @@ class Plan:
         self.mode = obj.mode
         self.n_modifiers = len(obj.modifiers)
         self.placement = None
+        # The placement's inputs as last seen (the object's and the armature's world matrices, as rows of floats):
+        # equal to this frame's, the placement is the same, with no product or inverse taken (_check).
+        self.world = self.arm_world = None
         self.render = render
+        # Where the write goes: obj's mesh, or its helper's (a linked mesh). A helper comes or goes only in the full
+        # update or in add / remove, which take the skin off the fast path first.
+        self.target = output.target_mesh(obj)
         names = [pb.name for pb in arm.pose.bones]
         index = {n: i for i, n in enumerate(names)}
         bone_names = entry.inputs.bone_names
@@ -148,6 +154,12 @@ def _skinned(scene, driver):
     return c[2]
 
 
+def skinned(scene):
+    """The scene's objects with a Skinlab modifier (the list the frame goes over; see _skinned)."""
+    from . import driver
+    return _skinned(scene, driver)
+
+
 def forget(key):
     """Take one skin off the fast path (its object, mesh or armature data changed)."""
     _plans.pop(key, None)
@@ -170,7 +182,8 @@ def _pose(arm, depsgraph, frame_id):
                     del _plans[p.key]  # their pose source pointed at the old buffer
         bones.foreach_get("matrix", a.buf)
         a.error = None
-        a.arm_world = arm_eval.matrix_world
+        a.arm_world = arm_eval.matrix_world.copy()  # a copy: the evaluated armature's own goes with it
+        a.world = tuple(r[:] for r in a.arm_world)
         # The rest (bone.matrix_local) and the Deform flags, from the original armature: edited outside Edit Mode
         # (a script, a driver), they change the skins' rest inverses and bones: those skins take the full path.
         data_bones = arm.data.bones
@@ -249,10 +262,15 @@ def frame(scene, depsgraph, force=False, only=None):
 
 
 def _check(p, obj, depsgraph, render):
-    """'fast' (deform it in the batch), 'same' (nothing moved), 'hidden', or 'slow' (refresh it in full)."""
+    """'fast' (deform it in the batch), 'same' (nothing moved), 'hidden', or 'slow' (refresh it in full).
+
+    Called for every skin on every frame: only the cheap facts that a full update would act on are read here (its
+    mesh, mode, modifier count and visibility, method, and its placement against the armature, compared as the
+    matrices it is made from); anything else that could change the full checks' verdict comes with a depsgraph
+    update of the object or its mesh, which takes the skin off the fast path (driver.py)."""
     e = p.entry
     # The bind the item points at must still be the skin's, and open (a rebind or remove() frees it).
-    if skins.peek(obj) is not e or e.bind is not p.bind or not p.bind._handle or e.out is not p.out:
+    if e.bind is not p.bind or not p.bind._handle or e.out is not p.out or skins._skins.get(p.key) is not e:
         return 'slow'
     try:
         if obj.data != p.mesh:
@@ -268,18 +286,22 @@ def _check(p, obj, depsgraph, render):
             return 'hidden'
         if obj.skinlab.method != p.method:
             return 'slow'
-        a = _pose(p.arm, depsgraph, _frame_id)
+        a = _arms.get(p.arm_key)
+        if a is None or a.frame_id != _frame_id:
+            a = _pose(p.arm, depsgraph, _frame_id)
         if a.error is not None or _plans.get(p.key) is not p:
             # (_pose drops the plans of an armature whose bone count or rest changed: their pose source pointed at
             # the old pose buffer, and their bone map at the old bones)
             return 'slow'
         mw = obj.evaluated_get(depsgraph).matrix_world
-        rel = mw.inverted_safe() @ a.arm_world
-        key = (rel[0][:], rel[1][:], rel[2][:], rel[3][:])
+        world = (mw[0][:], mw[1][:], mw[2][:], mw[3][:])  # exact (Matrix == allows an epsilon)
+        if world != p.world or a.world != p.arm_world:
+            rel = mw.inverted_safe() @ a.arm_world
+            if (rel[0][:], rel[1][:], rel[2][:], rel[3][:]) != p.placement:
+                return 'slow'  # moved against its armature: the full path rebuilds what depends on the placement
+            p.world, p.arm_world = world, a.world  # both moved together: the same placement
     except (ReferenceError, RuntimeError, AttributeError):
         return 'slow'
-    if key != p.placement:
-        return 'slow'  # moved against its armature: the full path rebuilds what depends on the placement
     return 'fast' if a.changed or e.last is None else 'same'
 
 
@@ -306,6 +328,7 @@ def _plan_after_refresh(obj, key, depsgraph, render):
     except (native.SkinlabError, ReferenceError, RuntimeError, AttributeError, KeyError):
         return
     p.placement = (rel[0][:], rel[1][:], rel[2][:], rel[3][:])
+    p.world, p.arm_world = (mw[0][:], mw[1][:], mw[2][:], mw[3][:]), a.world
     p.to_mesh[:] = array('f', [x for row in rel for x in row])
     p.to_arm[:] = array('f', [x for row in inv for x in row])
     p.bind_arm(a)
@@ -392,4 +415,16 @@ def _run(todo, depsgraph):
 
 
 def _write(p):
-    p.entry.write(p.obj, p.out)  # the skin's own writer (it checks the vertex count)
+    """The skin's write (Skin.write), without what the plan already knows: the target mesh and the output mode
+    (positions). foreach_set checks the size; a missing or retyped attribute goes through Skin.write, which makes
+    it again."""
+    mesh = p.target
+    attr = mesh.attributes.get(output.ATTRIBUTE)
+    try:
+        if attr is None:
+            raise TypeError
+        attr.data.foreach_set('vector', p.out)
+    except (TypeError, AttributeError, RuntimeError):
+        p.entry.write(p.obj, p.out)  # checks the vertex count, makes the attribute again
+        return
+    mesh.update_tag()

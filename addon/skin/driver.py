@@ -212,10 +212,17 @@ def on_frame_change(scene, depsgraph=None):
         # written by Add, Rebind or undo since (checked the same way).
         _, geometry = _updated_keys(depsgraph)
         checks = []
-        for obj in skinned_objects(scene) if geometry else ():
-            if _key(obj.data) in geometry and obj.mode == 'OBJECT':
-                _edited(obj, skins.get(obj), depsgraph, checks)
-                batch.forget(skins.key_of(obj))
+        # Only a mesh's geometry update can be an edit; the skinned objects come from the batch's list (kept until
+        # something adds or removes a skin), not from a walk over the scene's objects and modifiers.
+        meshes = any(k[0] == 'Mesh' for k in geometry)
+        for obj in batch.skinned(scene) if meshes else ():
+            try:
+                if _key(obj.data) not in geometry or obj.mode != 'OBJECT':
+                    continue
+            except ReferenceError:  # removed since the list was made (the batch lists again)
+                continue
+            _edited(obj, skins.get(obj), depsgraph, checks)
+            batch.forget(skins.key_of(obj))
         if checks:
             _check_weights(checks)
         skins.limit_threads(depsgraph)

@@ -5,6 +5,7 @@ bone in Python, one library call), bit for bit, and against Blender's own Armatu
 tolerances."""
 import math
 import os
+import struct
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -20,6 +21,12 @@ from mathutils import Quaternion  # noqa: E402
 skinlab = common.enable_addon()
 FRAMES = ((1, 0.0), (10, 1.2), (20, -0.8), (30, -0.8))  # 20 and 30 hold the same pose
 N_COPIES = 6
+
+
+def float_steps(x, n):
+    """x moved by n steps of a 32-bit float (n < 0: down)."""
+    bits = struct.unpack("<i", struct.pack("<f", x))[0]
+    return struct.unpack("<f", struct.pack("<i", bits + (n if x >= 0 else -n)))[0]
 
 
 def attribute(obj):
@@ -162,6 +169,28 @@ class ShotTest(unittest.TestCase):
         for o in self.objs:
             if o is not b:
                 self.assertAsPerObject(o, "after a remove")
+
+    def test_tiny_moves_between_frames(self):
+        # The batch tells a placement that did not change from the world matrices' floats, exactly: a move below
+        # mathutils' own equality tolerance (FLT_EPSILON) still takes the new placement, bit for bit.
+        self.add_all(['LBS'] * N_COPIES)
+        scene = bpy.context.scene
+        scene.frame_set(20)
+        scene.frame_set(10)
+        before = [attribute(o).tobytes() for o in self.objs]
+        # A few float steps (0.2 apart by 1.5e-8 each): abs difference < FLT_EPSILON, so Matrix == calls them equal.
+        self.arm.location.z = float_steps(self.arm.location.z, 4)  # the armature: every mesh's placement moves
+        self.objs[1].location.x = float_steps(self.objs[1].location.x, -3)  # and one mesh against it
+        scene.frame_set(20)
+        scene.frame_set(10)
+        after = [attribute(o).tobytes() for o in self.objs]
+        self.assertTrue(sum(a != b for a, b in zip(after, before)) >= N_COPIES - 1, "the moves changed no result")
+        for o in self.objs:
+            self.assertAsPerObject(o, "after a move below FLT_EPSILON")
+        scene.frame_set(20)  # and on the batch from the new placement
+        self.assertEqual(skinlab.frame_stats()["fast"], N_COPIES, skinlab.frame_stats())
+        for o in self.objs:
+            self.assertAsPerObject(o, "on the batch after the move")
 
     def test_pose_edit_uses_the_batch(self):
         self.add_all(['DQS'] * N_COPIES)
