@@ -14,6 +14,7 @@ import bmesh
 import bpy
 from mathutils import Euler, Matrix, Quaternion, Vector
 
+import check
 import scene as scenes
 import world
 
@@ -824,6 +825,7 @@ class ModifierApply:
         if not tm.show_viewport:
             raise NotApplicable("disabled modifier")
         name = p["name"]
+        method = method_of(t)
         if skinning and world.skinlab_active(s):
             st = skinlab().status(s)
             if st.get("error"):
@@ -842,6 +844,25 @@ class ModifierApply:
         except RuntimeError as ex:
             out.notes.append("apply refused on the twin only: %s" % ex)
             raise
+        if skinning and name != p["name"]:
+            _common_rest(s, t, method, out)
+
+
+def _common_rest(s, t, method, out):
+    """After the skinning was applied on both sides (Skinlab's result on the skin side, Blender's on the twin):
+    where the two new rests agree within the method's tolerance, the skin side takes the twin's exactly, so that
+    their float difference (1e-7 of the mesh, say) is not grown by later steps into a false divergence (a Displace
+    along the normals after a second Armature modifier grew 2e-7 to 3e-5 of the diagonal). Where they do not agree
+    the check reports it (the rest check), as before."""
+    rs, _ = check.rest(s)
+    rt, _ = check.rest(t)
+    if len(rs) != len(rt):
+        return
+    d, _ = check.max_distance(rs, rt)
+    if 0.0 < d <= check.TOL[method] * max(check.diagonal(rt), 1e-6):
+        s.data.vertices.foreach_set("co", rt)
+        s.data.update()
+        out.notes.append("the applied skinning agrees within %.3g: the skin side takes the twin's rest" % d)
 
 
 @op("armature_option", 1.5)
