@@ -119,11 +119,38 @@ def helper_node_group(helper):
     return ng
 
 
+def mesh_is_linked(obj):
+    """obj's mesh comes from a library (as a library override leaves it): no attribute of ours can live there."""
+    mesh = obj.data
+    return mesh.library is not None or getattr(mesh, "override_library", None) is not None
+
+
+def shares_attribute(obj):
+    """Another skinned object without a helper keeps its result in obj's mesh's own attribute, and it comes first:
+    it is skinned while obj is not (yet), or its name sorts before obj's (the original before its linked
+    duplicates, which are named after it)."""
+    mesh = obj.data
+    if mesh.users <= 1:
+        return False
+    others = [o.name_full for o in bpy.data.objects if o != obj and o.type == 'MESH' and o.data == mesh
+              and find_modifier(o) is not None and helper_of(o) is None]
+    if find_modifier(obj) is None:
+        return bool(others)
+    return any(name < obj.name_full for name in others)
+
+
 def needs_helper(obj):
     """True when obj's mesh cannot hold obj's own result: it is linked (from a library, as an override leaves it),
-    or other objects share it (linked duplicates, each posed as its own object)."""
-    mesh = obj.data
-    return mesh.library is not None or getattr(mesh, "override_library", None) is not None or mesh.users > 1
+    or another skinned object sharing it (linked duplicates, each posed as its own object) keeps its result there
+    (shares_attribute). So one of the objects that share a mesh keeps the mesh's attribute, the original of a
+    linked duplicate, which never changes: nothing has to be made for it when an undo brings back the state right
+    after the duplicate (Blender 4.3 and 5.2 crash at the next undo or redo after a node group was made and used
+    since the last undo push). Each other one has a helper, and keeps it."""
+    if mesh_is_linked(obj):
+        return True
+    if obj.data.users <= 1:
+        return False
+    return helper_of(obj) is not None or shares_attribute(obj)
 
 
 def helper_of(obj):

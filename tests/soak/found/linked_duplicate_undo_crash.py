@@ -20,6 +20,14 @@ Writing: /tmp/session.crash.txt
 Blender itself crashes (no Skinlab frame in its backtrace) on 5.2.2 (segfault) and 4.3.2 (a glibc mutex
 assertion), not on 3.4.1; without the skin_add step it does not crash. Skinlab gives a linked duplicate a
 helper object and node group (output.ensure_helper): the first suspect, not yet confirmed.
+
+Cause (dup4, checked on 4.3.2 and 5.2.2): the original (Skin0) had no helper after the duplicate and got one only
+at its next write, which here came in the depsgraph handler right after the undo: a new node group (Object Info
+of a new helper) set on an object that also exists in the step redo loads. Blender 4.3.2 and 5.2.2 crash at
+that next undo step load (a plain bpy script does it too: after ed.undo(), a new node group with an Object Info
+node set on a Nodes modifier, then ed.redo()). Fixed in output.needs_helper: of the objects sharing a mesh, the
+original keeps its result on the mesh and only the copies get helpers, so the state right after the duplicate is
+complete and an undo to it makes nothing.
 Found on Blender 5.2.2, seed None, step 39 of the session; partly shrunk (time ran out) to 4 steps (35 shrink trials).
 Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/linked_duplicate_undo_crash.py
       (it exits 1 while the failure is still there; tools/blender.sh run sid ... for the chroots)
