@@ -11,6 +11,10 @@
 #                           AVX-512), repeatable under any machine load (-> build/bench/instructions.txt, .md)
 #   bench/run.sh shot       one rig, many meshes, against the floor of the design (-> build/bench/shot-VERSION.json, .md);
 #                           extra arguments go to bench/blender/bench_shot.py (e.g. `bench/run.sh shot --shapes 200x5000`)
+#                           Before it on each Blender, the viewport playback of 200x5000 (bench/blender/playback_shot.py,
+#                           timer-driven frame steps in a real window on an Xvfb display), which bench_shot.py puts in its
+#                           JSON and table; `bench/run.sh shot --no-playback ...` leaves it out
+#   bench/run.sh playback   only the viewport playback (-> build/bench/playback-VERSION.json, .md)
 #   bench/run.sh stack      a deformer before the skinning, and the mask, on every Blender (-> blender-stack-VERSION.*)
 #   bench/run.sh weights    what a weight edit by a script costs Skinlab (read back, compared) (-> blender-weights-*)
 # Extra arguments after the first go to the kernel benchmark (e.g. `bench/run.sh kernel --runs 15`).
@@ -45,6 +49,60 @@ blender_all() {
       --python "$script" -- --out "$PWD/$OUT" "$@" </dev/null || { echo "bench: Blender $name failed" >&2; rc=1; }
   done < <(tools/blender.sh list)
   [ "$found" = 1 ] || { echo "bench: no Blender found (tools/blender.sh list)" >&2; rc=1; }
+  return $rc
+}
+
+# The viewport playback of one Blender (NAME): Blender with a window on an Xvfb display of its own (tools/blender.sh
+# passes DISPLAY into a chroot), bench/blender/playback_shot.py stepping frames from a timer. Writes
+# OUT/playback-VERSION[-TAG].json; a hung window is killed after 15 minutes.
+playback_one() {
+  local name="$1" d xpid rc=0
+  shift
+  command -v Xvfb >/dev/null || { echo "bench: the playback needs Xvfb (Debian package xvfb)" >&2; return 1; }
+  for d in $(seq 90 140); do [ -e "/tmp/.X$d-lock" ] || [ -e "/tmp/.X11-unix/X$d" ] || break; done
+  Xvfb ":$d" -screen 0 960x600x24 -nolisten tcp >/dev/null 2>&1 &
+  xpid=$!
+  sleep 2
+  DISPLAY=":$d" timeout -k 10 900 tools/blender.sh run "$name" --factory-startup --python-exit-code 1 \
+    --python bench/blender/playback_shot.py -- --out "$PWD/$OUT" "$@" </dev/null || rc=1
+  kill "$xpid" 2>/dev/null; wait "$xpid" 2>/dev/null
+  [ $rc = 0 ] || echo "bench: playback on Blender $name failed" >&2
+  return $rc
+}
+
+playback_all() {
+  local name rc=0
+  while read -r name _; do
+    [ -n "$name" ] || continue
+    echo "== Viewport playback on $name"
+    playback_one "$name" "$@" || rc=1
+  done < <(tools/blender.sh list)
+  return $rc
+}
+
+# bench_shot.py on every Blender, each after its viewport playback (unless --no-playback), whose JSON it takes in.
+shot_all() {
+  local play=1 a args=() tag="" name v rc=0 ns=()
+  for a in "$@"; do
+    if [ "$a" = --no-playback ]; then play=0; else args+=("$a"); fi
+  done
+  set -- "${args[@]}"
+  while [ $# -gt 0 ]; do [ "$1" = --tag ] && tag="-${2:-}"; shift; done
+  if unshare --mount --propagation private true 2>/dev/null; then ns=(unshare --mount --propagation private); fi
+  while read -r name v; do
+    [ -n "$name" ] || continue
+    local extra=()
+    if [ $play = 1 ]; then
+      echo "== Viewport playback on $name"
+      rm -f "$OUT/playback-$v$tag.json"
+      if playback_one "$name" ${tag:+--tag "${tag#-}"}; then extra=(--playback "$PWD/$OUT/playback-$v$tag.json")
+      else rc=1; fi
+    fi
+    echo "== Shot benchmark on $name"
+    "${ns[@]}" tools/blender.sh run "$name" --background --factory-startup --python-exit-code 1 \
+      --python bench/blender/bench_shot.py -- --out "$PWD/$OUT" "${args[@]}" "${extra[@]}" </dev/null ||
+      { echo "bench: Blender $name failed" >&2; rc=1; }
+  done < <(tools/blender.sh list)
   return $rc
 }
 
@@ -128,7 +186,7 @@ instructions() {
 }
 
 case "$what" in
-  all) kernel "$@" || status=1; blender_all || status=1; blender_all bench/blender/bench_shot.py || status=1 ;;
+  all) kernel "$@" || status=1; blender_all || status=1; shot_all || status=1 ;;
   kernel) kernel "$@" || status=1 ;;
   blender) blender_all || status=1 ;;
   stack) blender_all bench/blender/bench_stack.py || status=1 ;;
@@ -136,8 +194,9 @@ case "$what" in
   methods) { make -s -C bench/kernel -j2 && "$OUT/bench_methods" --out "$OUT" "$@"; } || status=1 ;;
   shapes) { make -s -C bench/kernel -j2 && "$OUT/bench_shapes" --out "$OUT" "$@"; } || status=1 ;;
   flags) flags "$@" || status=1 ;;
-  shot) blender_all bench/blender/bench_shot.py "$@" || status=1 ;;
+  shot) shot_all "$@" || status=1 ;;
+  playback) playback_all "$@" || status=1 ;;
   instructions) instructions "$@" || status=1 ;;
-  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|stack|shapes|weights] [options]" >&2; exit 2 ;;
+  *) echo "usage: bench/run.sh [all|kernel|blender|methods|flags|instructions|shot|playback|stack|shapes|weights] [options]" >&2; exit 2 ;;
 esac
 exit $status

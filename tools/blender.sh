@@ -37,9 +37,11 @@ run_one() {
     local cwd="$PWD"; case "$cwd" in "$REPO"|"$REPO"/*) ;; *) cwd="$REPO" ;; esac
     mkdir -p "$CHROOTS/$name$REPO"
     # A private mount namespace: the chroot tool unmounts what it mounted when it ends, and a neighbour's run in the
-    # same chroot must not lose /proc or the repository under it.
+    # same chroot must not lose /proc or the repository under it. DISPLAY goes in (an X server such as Xvfb: the
+    # chroot shares the network namespace, so X's abstract socket reaches it), for benchmarks that need a window.
     unshare --mount --propagation private \
-      "$HERE/blender-chroot.sh" run -b "$REPO:$REPO" "$CHROOTS/$name" /usr/bin/env -C "$cwd" blender "$@"
+      "$HERE/blender-chroot.sh" run -b "$REPO:$REPO" "$CHROOTS/$name" /usr/bin/env -C "$cwd" \
+      ${DISPLAY:+DISPLAY="$DISPLAY"} blender "$@"
   fi
 }
 

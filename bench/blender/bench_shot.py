@@ -21,6 +21,8 @@ rounds in opposite orders (medians pool both):
   modifier; it reads no pose and runs no kernel. The Armature modifiers are off and detached meanwhile;
 - skinlab_lbs, skinlab_dqs: Skinlab (DQS against Preserve Volume).
 Per object (issue 10's "per-object cost"): (Skinlab - floor - Skinlab's C deform time) / objects, in microseconds.
+Also from the frame_change_post handlers alone (a first and a last handler of the benchmark's around them): the same
+difference of the handlers' medians, which leaves out Blender's evaluation (the same work for both) and most of the noise.
 The C deform time: the add-on's own timing of its C calls in the frame, when it reports one (skinlab.frame_stats),
 else the same deforms called again outside the frame (each object's bind and pose, one library call an object).
 Binding: skinlab.add on every object (skinlab.add_many where the add-on has it), unbound: LBS twice (the first
@@ -80,6 +82,8 @@ def parse_args():
     p.add_argument("--budget", type=float, default=2.0, help="seconds of timed frames a block a round, at most")
     p.add_argument("--tag", default="", help="suffix of the output files' names (e.g. base)")
     p.add_argument("--no-reopen", action="store_true", help="skip the save-and-reopen measure")
+    p.add_argument("--playback", default="", help="a playback_shot.py JSON (bench/run.sh shot makes one just before) "
+                   "to put in this benchmark's JSON and table")
     return p.parse_args(argv)
 
 
@@ -310,11 +314,45 @@ class Block:
         self.misses = 0
         self.diff = None
         self.c_ms = []
+        self.handler_ms = []
+        self.handler_cpu_ms = []
 
     def summary(self):
         return {"median_ms": median(self.times), "min_ms": min(self.times) if self.times else None,
                 "frames": len(self.times), "probe_unchanged": self.unchanged, "handler_misses": self.misses,
-                "max_diff_vs_reference": self.diff, "c_deform_median_ms": median(self.c_ms)}
+                "max_diff_vs_reference": self.diff, "c_deform_median_ms": median(self.c_ms),
+                "handlers_median_ms": median(self.handler_ms),
+                "handlers_min_ms": min(self.handler_ms) if self.handler_ms else None,
+                "handlers_cpu_median_ms": median(self.handler_cpu_ms)}
+
+
+class HandlerClock:
+    """The wall and CPU (this thread's) time of every frame_change_post handler of a frame change, between a
+    first and a last handler of its own: the Python part of a frame (the floor's writes, or Skinlab's driver with
+    its C call), apart from Blender's evaluation. On a shared machine its medians move far less than a whole frame's."""
+
+    def __init__(self):
+        self.t = None
+
+    def first(self, *_a):
+        self.t = (time.perf_counter(), time.thread_time())
+
+    def last(self, *_a):
+        if self.t is not None:
+            self.ms = 1e3 * (time.perf_counter() - self.t[0])
+            self.cpu_ms = 1e3 * (time.thread_time() - self.t[1])
+        self.t = None
+
+    def on(self):
+        fc = bpy.app.handlers.frame_change_post
+        fc.insert(0, self.first)
+        fc.append(self.last)
+
+    def off(self):
+        fc = bpy.app.handlers.frame_change_post
+        for h in (self.first, self.last):
+            if h in fc:
+                fc.remove(h)
 
 
 def frame_step(scene, view_layer, objs, probe, frame):
@@ -367,6 +405,20 @@ def run_block(blk, objs, probe, budget, refs, ref_key, skinlab=None, method=None
     seen = set()
     i = -WARMUP
     min_frames = 6
+    clock = HandlerClock()
+    clock.on()
+    try:
+        _frames(blk, objs, probe, budget, refs, ref_key, skinlab, clock, start, last, seen, i, min_frames)
+    finally:
+        clock.off()
+    if skinlab is not None and not blk.c_ms:
+        c = c_deform_offline(skinlab, objs, method)
+        if c is not None:
+            blk.c_ms.append(c)
+
+
+def _frames(blk, objs, probe, budget, refs, ref_key, skinlab, clock, start, last, seen, i, min_frames):
+    scene, view_layer = bpy.context.scene, bpy.context.view_layer
     while True:
         if i >= 0 and ((i >= min_frames and time.perf_counter() - start > budget) or i >= 40):
             break
@@ -377,6 +429,10 @@ def run_block(blk, objs, probe, budget, refs, ref_key, skinlab=None, method=None
             min_frames, i = N_FRAMES, -1
         if i >= 0:
             blk.times.append(dt)
+            if getattr(clock, "ms", None) is not None:
+                blk.handler_ms.append(clock.ms)
+                blk.handler_cpu_ms.append(clock.cpu_ms)
+                clock.ms = None
             if last is not None:
                 blk.unchanged += sum(1 for a, b in zip(probes, last) if a == b)
             if skinlab is not None:
@@ -398,10 +454,6 @@ def run_block(blk, objs, probe, budget, refs, ref_key, skinlab=None, method=None
                         blk.diff = d if blk.diff is None else max(blk.diff, d)
         last = probes
         i += 1
-    if skinlab is not None and not blk.c_ms:
-        c = c_deform_offline(skinlab, objs, method)
-        if c is not None:
-            blk.c_ms.append(c)
 
 
 def enable_addon(addon_path):
@@ -510,6 +562,15 @@ def bench_shape(n_objects, n_vertices, skinlab, args):
         if s and s["median_ms"] is not None and med.get("floor") and s["c_deform_median_ms"] is not None:
             per[c] = 1e3 * (s["median_ms"] - med["floor"] - s["c_deform_median_ms"]) / n_objects
     res["per_object_us"] = per
+    # The same from the handlers' time alone (HandlerClock): Skinlab's frame_change_post work less its C call, less
+    # the floor's handler, an object; Blender's evaluation, the same for both, and most of the noise left out.
+    per_h = {}
+    fh = res["configs"].get("floor", {}).get("handlers_median_ms")
+    for c in ("skinlab_lbs", "skinlab_dqs"):
+        s = res["configs"].get(c)
+        if s and s["handlers_median_ms"] is not None and fh is not None and s["c_deform_median_ms"] is not None:
+            per_h[c] = 1e3 * (s["handlers_median_ms"] - fh - s["c_deform_median_ms"]) / n_objects
+    res["per_object_handler_us"] = per_h
     res["c_deform_source"] = "skinlab.frame_stats" if frame_stats(skinlab) is not None else "offline, per object"
     res["bind_s"] = binds_s
     res["bind_dqs_s"] = binds_dqs_s
@@ -666,6 +727,10 @@ def main():
             if v is not None:
                 targets.append(("%s per-object cost <= %.0f us (%s)" % (NAMES[c], TARGET_PER_OBJECT_US, shape), v,
                                 v <= TARGET_PER_OBJECT_US))
+            v = r.get("per_object_handler_us", {}).get(c)
+            if v is not None:
+                targets.append(("%s per-object cost, handlers only, <= %.0f us (%s)" % (
+                    NAMES[c], TARGET_PER_OBJECT_US, shape), v, v <= TARGET_PER_OBJECT_US))
         if r["bind_s"]:
             b = min(r["bind_s"])
             if sc["vertices_per_object"] >= 900000:
@@ -677,10 +742,23 @@ def main():
             worst = max(rp["first_frame_over_steady"] or 0, rp["first_change_over_steady"] or 0)
             targets.append(("reopen: first frame and first frame change <= %.0f x a steady frame (%s)"
                             % (TARGET_REOPEN, shape), worst, worst <= TARGET_REOPEN))
+    playback = None
+    if args.playback:
+        try:
+            with open(args.playback) as f:
+                playback = json.load(f)
+        except (OSError, ValueError) as ex:
+            playback = {"error": "cannot read %s: %s" % (args.playback, ex)}
+        for s, a in (("skinlab_lbs", "armature_lbs"), ("skinlab_dqs", "armature_pv")):
+            v = (playback.get("ratios") or {}).get(s + "_over_" + a)
+            targets.append(("playback: %s fps >= %s fps (%s, %s)" % (
+                NAMES[s], NAMES[a], playback.get("shape", "?"), "timer-driven frame steps in a viewport under Xvfb"),
+                v if v is not None else 0.0, v is not None and v >= 1.0))
     doc = {"benchmark": "skinlab shot", "blender": version, "blender_version_string": bpy.app.version_string,
            "tag": args.tag, "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "cpu": cpu_name(),
            "cpu_flags": cpu_flags(), "logical_cpus": os.cpu_count(), "load_average_1min": [load0, os.getloadavg()[0]],
-           "rounds": args.rounds, "skinlab_error": err, "shapes": results, "targets_apply": applies,
+           "rounds": args.rounds, "skinlab_error": err, "shapes": results, "playback": playback,
+           "targets_apply": applies,
            "targets": [{"target": t, "value": v, "pass": ok} for t, v, ok in targets]}
     name = "shot-%s%s" % (version, "-" + args.tag if args.tag else "")
     jpath = os.path.join(args.out, name + ".json")
@@ -708,20 +786,25 @@ def markdown(doc):
     if doc["skinlab_error"]:
         L += ["**Skinlab could not be loaded**: %s" % doc["skinlab_error"], ""]
     L += ["| objects x vertices | %s | LBS / floor | DQS / floor | LBS / Armature | DQS / PV | C deform LBS ms | "
-          "per object LBS us | per object DQS us | bind s (LBS) | bind s (DQS) |" % " | ".join(NAMES[c] for c in CONFIGS),
-          "|---|" + "---|" * (len(CONFIGS) + 9)]
+          "per object LBS us | per object DQS us | per object LBS us (handlers) | per object DQS us (handlers) | "
+          "bind s (LBS) | bind s (DQS) |" % " | ".join(NAMES[c] for c in CONFIGS),
+          "|---|" + "---|" * (len(CONFIGS) + 11)]
     for r in doc["shapes"]:
         sc, q, c = r["scene"], r["ratios"], r["configs"]
-        L.append("| %d x %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+        ph = r.get("per_object_handler_us", {})
+        L.append("| %d x %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             sc["objects"], sc["vertices_per_object"],
             " | ".join(fmt(c.get(k, {}).get("median_ms")) for k in CONFIGS),
             fmt(q.get("skinlab_lbs_over_floor")), fmt(q.get("skinlab_dqs_over_floor")),
             fmt(q.get("skinlab_lbs_over_armature_lbs")), fmt(q.get("skinlab_dqs_over_armature_pv")),
             fmt(c.get("skinlab_lbs", {}).get("c_deform_median_ms")),
             fmt(r["per_object_us"].get("skinlab_lbs"), "%.1f"), fmt(r["per_object_us"].get("skinlab_dqs"), "%.1f"),
+            fmt(ph.get("skinlab_lbs"), "%.1f"), fmt(ph.get("skinlab_dqs"), "%.1f"),
             ", ".join("%.2f" % b for b in r["bind_s"]) or "-", ", ".join("%.2f" % b for b in r.get("bind_dqs_s", []))
             or "-"))
-    L += ["", "C deform time: %s." % ", ".join(sorted(set(r["c_deform_source"] for r in doc["shapes"]))), ""]
+    L += ["", "C deform time: %s. Per object: (Skinlab - floor - C deform) / objects, from whole frames; "
+          "(handlers): the same from the frame_change_post handlers' time alone (Blender's evaluation left out)."
+          % ", ".join(sorted(set(r["c_deform_source"] for r in doc["shapes"]))), ""]
     ro = [r for r in doc["shapes"] if r.get("reopen")]
     if ro:
         L += ["Reopen (saved with Skinlab LBS on, opened again in the same process):", "",
@@ -734,6 +817,21 @@ def markdown(doc):
                 r["scene"]["objects"], r["scene"]["vertices_per_object"], p["open_s"], p["skinlab_load_post_ms"],
                 p["show_ms"], p["first_change_ms"], p["steady_ms"], fmt(p["first_frame_over_steady"]),
                 fmt(p["first_change_over_steady"]), p["binds_after_first_change"]))
+        L.append("")
+    pb = doc.get("playback")
+    if pb:
+        fm, ratio = pb.get("fps_median") or {}, pb.get("ratios") or {}
+        runs = max([len(v) for v in (pb.get("fps_runs") or {}).values()] or [0])
+        L += ["Viewport playback (bench/blender/playback_shot.py, %s; %s; %s): frames a second, median of %d runs:"
+              % (pb.get("shape", "?"), pb.get("method", "?"), pb.get("date", "?"), runs), "",
+              "| Armature | Skinlab LBS | Armature PV | Skinlab DQS | LBS / Armature | DQS / PV |",
+              "|---|---|---|---|---|---|",
+              "| %s | %s | %s | %s | %s | %s |" % (
+                  fmt(fm.get("armature_lbs")), fmt(fm.get("skinlab_lbs")), fmt(fm.get("armature_pv")),
+                  fmt(fm.get("skinlab_dqs")), fmt(ratio.get("skinlab_lbs_over_armature_lbs")),
+                  fmt(ratio.get("skinlab_dqs_over_armature_pv")))]
+        if pb.get("error"):
+            L += ["", "Playback error: %s" % pb["error"]]
         L.append("")
     L += ["## Targets%s" % ("" if doc["targets_apply"] else " (they apply to Blender 5.2; for information)"), "",
           "| target | measured | result |", "|---|---|---|"]
