@@ -172,10 +172,7 @@ def ensure_helper(obj, rest):
     """obj's helper object, made (or remade at the mesh's vertex count) and linked to the scenes obj is in; its
     attribute starts at rest (array('f') 3N)."""
     n = len(rest) // 3
-    helper = helper_of(obj)
-    if helper is not None and len(helper.data.vertices) != n:
-        remove_helper(obj)
-        helper = None
+    helper = fit_helper(obj, n)
     if helper is None:
         me = bpy.data.meshes.new(obj.name + " (Skinlab)")
         me.vertices.add(n)
@@ -187,6 +184,19 @@ def ensure_helper(obj, rest):
             scene.collection.objects.link(helper)
         obj.skinlab.helper = helper
     write_positions(helper.data, rest)
+    return helper
+
+
+def fit_helper(obj, n):
+    """obj's helper, its mesh given n vertices where it has another count (vertices added or deleted in Edit Mode
+    of the shared or linked mesh), in place: the same helper object and node group, so that nothing is made (see
+    needs_helper). None if obj has no helper."""
+    helper = helper_of(obj)
+    if helper is not None and len(helper.data.vertices) != n:
+        me = helper.data
+        me.clear_geometry()  # its attributes go with the points; the write that follows makes them again
+        me.vertices.add(n)
+        me.update_tag()
     return helper
 
 

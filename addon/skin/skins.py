@@ -416,6 +416,8 @@ class Skin:
         at the next update, after whatever a script did in between, and that update is checked as an edit (its
         rest, weights and shape keys read back), never taken on trust."""
         mesh = output.target_mesh(obj)  # obj's own, or its helper's (a linked or shared mesh)
+        if mesh != obj.data and len(mesh.vertices) != len(obj.data.vertices):
+            output.fit_helper(obj, len(obj.data.vertices))  # vertices added or deleted in Edit Mode
         if self.plan.output == stack.AFFINE:
             stack.write_maps(mesh, result)
         else:

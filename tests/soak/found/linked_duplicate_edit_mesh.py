@@ -1,9 +1,13 @@
-"""Soak reproducer (open): Add, a linked duplicate, then an Edit Mode edit of the shared mesh: error "366 position
-floats for 128 vertices of 'Skin0.001 (Skinlab)'" (the helper; names no cause), result off. Owner: dropin3.
+"""Soak reproducer (fixed): Add, a linked duplicate, then an Edit Mode edit of the shared mesh: error "366 position
+floats for 128 vertices of 'Skin0.001 (Skinlab)'" (the helper; names no cause), result off.
 
 Refusal at edit_mesh (pair 1).
 
 0.126 of the diagonal off the twin (vertex 45, DQS) while Skinlab reports "366 position floats for 128 vertices of 'Skin0.001 (Skinlab)'": it names no cause present in this setup (setup: linked_duplicates, shared_mesh)
+
+Cause (dup4): the copy's helper kept the old vertex count after 6 vertices of the shared mesh were deleted in Edit
+Mode (only Add remade a helper at a new count), so the write refused. Fixed: Skin.write gives the helper the mesh's
+vertex count first (output.fit_helper, in place: the same helper object and node group).
 
 Found on Blender 3.4.1, seed 2, step 135 of the session; shrunk to 3 steps (85 shrink trials).
 Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/linked_duplicate_edit_mesh.py
