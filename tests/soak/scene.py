@@ -301,7 +301,10 @@ def add_modifier(obj, kind, name, u):
         m.levels = 1
         m.render_levels = 1
     elif kind == 'TRIANGULATE':
-        pass
+        # Split every quad the same way: Beauty picks each quad's diagonal from the positions that come in, so on a
+        # quad near a tie (a flat one at rest) float rounding between Skinlab's skin and Blender's picks the other
+        # diagonal, and a Smooth after it makes that 0.02 of the diagonal.
+        m.quad_method = 'FIXED'
     elif kind == 'VERTEX_WEIGHT_EDIT':
         m.vertex_group = obj.vertex_groups[0].name if len(obj.vertex_groups) else ""
         m.use_add = True
