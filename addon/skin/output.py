@@ -349,12 +349,23 @@ def stood_in_modifier(obj, shown=False):
         return None
     mod = obj.modifiers.get(name)
     if mod is not None and mod.type == 'ARMATURE':
+        if not s.armature_modifier_uid:
+            i = obj.modifiers.find(name)
+            if i != s.armature_modifier_index:
+                s.armature_modifier_index = i  # its place now (a modifier added before it moved it)
         return mod
     found = None
     if s.armature_modifier_uid:  # set where Blender has persistent ids
         found = next((m for m in obj.modifiers if getattr(m, "persistent_uid", 0) == s.armature_modifier_uid), None)
-    elif 0 <= s.armature_modifier_index < len(obj.modifiers):
-        found = obj.modifiers[s.armature_modifier_index]
+    else:
+        if 0 <= s.armature_modifier_index < len(obj.modifiers):
+            found = obj.modifiers[s.armature_modifier_index]
+        if found is None or found.type != 'ARMATURE':
+            # Moved and renamed with no look in between: Add put Skinlab's modifier right after it.
+            mods = list(obj.modifiers)
+            own = find_modifier(obj)
+            i = mods.index(own) if own is not None else 0
+            found = mods[i - 1] if i > 0 else None
     if found is None or found.type != 'ARMATURE':
         return None
     if shown:

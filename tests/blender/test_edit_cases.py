@@ -145,6 +145,30 @@ class EditTest(unittest.TestCase):
         rig.pose_rig(self.arm, 0.5)
         self.assertGreater(rig.max_error(rig.evaluated(self.obj), self.rest) / self.diag, 0.05)
 
+    def test_armature_modifier_moved_and_renamed_keeps_its_link(self):
+        # A modifier added before the Armature modifier moves it down the stack; renamed after that (with an update
+        # between, and without), Remove still finds it and gives it back (Blender 3.4 has no modifier ids: the
+        # place is what finds it; soak: a weight-editing modifier added first, the Armature modifier renamed).
+        for look in (True, False):
+            rig.clear_scene()
+            self.obj, self.arm = rig.build_rig()
+            rig.pose_rig(self.arm)
+            skinlab.add(self.obj, method='LBS')
+            m = self.obj.modifiers.new("Weights", 'VERTEX_WEIGHT_EDIT')
+            m.vertex_group = "lower"
+            bpy.context.view_layer.objects.active = self.obj
+            while self.obj.modifiers[0] != m:
+                bpy.ops.object.modifier_move_up(modifier=m.name)
+            if look:
+                bpy.context.view_layer.update()
+            self.obj.modifiers["Armature"].name = "Body Rig"
+            bpy.context.view_layer.update()
+            self.assertTrue(skinlab.remove(self.obj))
+            mod = self.obj.modifiers["Body Rig"]
+            self.assertTrue(mod.show_viewport and mod.show_render, "update between: %s" % look)
+            self.assertEqual(mod.object, self.arm)
+            self.assertGreater(rig.max_error(rig.evaluated(self.obj), self.rest) / self.diag, 0.05)
+
     def test_rest_edit_by_script_shows_next_frame(self):
         rig.key_poses(self.arm, ((1, 0.2), (10, 1.0)))
         skinlab.add(self.obj, method='LBS')
