@@ -1,9 +1,13 @@
-"""Soak reproducer (open): Add, a duplicate, save and reload, then the skinning's eye icon: status 'Not bound yet' and
-the shown mesh off. Owner: dropin3.
+"""Soak reproducer (fixed): Add, a duplicate, save and reload, then the skinning's eye icon: status 'Not bound yet' and
+the shown mesh off.
 
 Divergence at skinning_toggle (pair 4).
 
 0.381 of the diagonal off the twin (vertex 98, DQS); status 'Not bound yet'
+
+Fixed by 078da98 (a handler's own write never comes back as a change): checked by dup4, it fails at 83c7782
+(its parent; 3.4.1) and at 209ca12 (3.4.1, 5.2.2), and passes at 078da98 and on main
+from 0d08eb7 on 3.4.1, 4.3.2, 5.2.2.
 
 Found on Blender 5.2.2, seed 905078808, step 11 of the session; shrunk to 4 steps (23 shrink trials).
 Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/duplicate_save_reload_eye.py

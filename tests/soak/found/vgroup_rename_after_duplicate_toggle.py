@@ -1,9 +1,13 @@
-"""Soak reproducer (open): Add, a duplicate, the add-on off and on, a vertex group renamed by script: off, status
-Skinning. Owner: dropin3.
+"""Soak reproducer (fixed): Add, a duplicate, the add-on off and on, a vertex group renamed by script: off, status
+Skinning.
 
 Divergence at vgroup_rename (pair 7).
 
 0.0189 of the diagonal off the twin (vertex 150, LBS); status 'Skinning 128 vertices with 5 bones (LBS)' (says skinning: a status that lies)
+
+Fixed by 83c7782 (a new bind keeps the shape keys): checked by dup4, it fails at 8d4fbea (its parent; 3.4.1) and
+at 209ca12 (3.4.1, 4.3.2), and passes at 83c7782 and on main from
+0d08eb7 on 3.4.1, 4.3.2, 5.2.2.
 
 Found on Blender 4.3.2, seed 7, step 10 of the session; shrunk to 4 steps (52 shrink trials).
 Run:  blender -b --factory-startup --python-exit-code 1 --python tests/soak/pending/vgroup_rename_after_duplicate_toggle.py
