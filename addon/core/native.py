@@ -235,6 +235,9 @@ _SIGNATURES = {
     "skl_sparsify_weights": (ctypes.c_int32, [
         ctypes.c_size_t, ctypes.c_size_t, ctypes.POINTER(_c_float_p), _c_uint32_p, ctypes.c_size_t, _c_uint32_p,
         _c_uint32_p, _c_float_p, ctypes.c_size_t, ctypes.POINTER(ctypes.c_size_t)]),
+    "skl_influences_differ": (ctypes.c_int32, [
+        ctypes.c_size_t, _c_uint32_p, _c_uint32_p, _c_float_p, _c_uint32_p, _c_uint32_p, _c_float_p, ctypes.c_size_t,
+        ctypes.c_uint32, ctypes.POINTER(ctypes.c_size_t)]),
     "skl_deform_positions": (ctypes.c_int32, [
         ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int32, _c_float_p, ctypes.c_size_t, _c_float_p, _c_float_p,
         ctypes.c_size_t]),
@@ -665,6 +668,32 @@ def sparsify(groups, n_vertices, group_bone, n_bones, addresses=None):
         del bones[n:]
         del weights[n:]
     return offsets, bones, weights
+
+
+COMPARE_ORDER = 1  # skl_influences_differ: a vertex's influences in the same order too
+
+
+def influences_differ(a, b, n_bones, ordered=False):
+    """The first vertex whose influences differ between a and b, two CSR sets over the same vertices (each
+    (offsets, bones, weights): array('I'), array('I'), array('f'), bones < n_bones), or None when none does.
+    Compared as sets a vertex, or with ordered also in sequence (Blender's DQS sign rule follows the order); an
+    entry of weight 0 counts as none, so a read vertex by vertex and a bulk read of the same groups are equal."""
+    (ao, ab, aw), (bo, bb, bw) = a, b
+    n = len(ao) - 1
+    if n < 1 or len(bo) != n + 1:
+        raise SkinlabError("influences of %d and %d vertices compared" % (len(ao) - 1, len(bo) - 1))
+    ptrs = []
+    for off, bones, weights in ((ao, ab, aw), (bo, bb, bw)):
+        p_off = _ptr(off, "I", _c_uint32_p)
+        _need(bones, off[n], "influence bones")
+        _need(weights, off[n], "influence weights")
+        ptrs += [p_off, _ptr(bones, "I", _c_uint32_p), _ptr(weights, "f", _c_float_p)]
+    at = ctypes.c_size_t()
+    _check(load().skl_influences_differ(n, *ptrs, n_bones, COMPARE_ORDER if ordered else 0, ctypes.byref(at)),
+           "skl_influences_differ")
+    return None if at.value >= n else at.value
+
+
 class Shapes:
     """Relative shape keys over a basis, mixed as Blender mixes them (skl_shapes_*): each key is stored as the
     vertices where it differs from its reference key, so a key costs what it moves and a key at 0 costs nothing.

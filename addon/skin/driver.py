@@ -106,7 +106,9 @@ def _check_weights(objs):
         skin.invalidate(skins.GROUPS)
         names = skin.inputs.bone_names
         gmap = skins.inputs.group_bone_map(obj, names)
-        if (len(obj.data.vertices) >= BULK_MIN_VERTICES
+        # Only a bind made from a bulk read (group order) is checked by one: a bind made in each vertex's own order
+        # follows that order (Blender's DQS sign rule), which only the loop reads.
+        if (not skin.inputs.ordered and len(obj.data.vertices) >= BULK_MIN_VERTICES
                 and sum(1 for b in gmap if b >= 0) <= BULK_MAX_GROUPS):
             jobs.append((obj, gmap, len(names)))
     if not jobs:

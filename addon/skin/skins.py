@@ -166,7 +166,7 @@ class Skin:
         # not be checked: a shape-key change with it, a render), or None; the status says so until a check.
         self.unchecked = None
         self.key_state = None   # the shape keys' frame_state() at the last write (None without keys)
-        self.canon = None       # (inputs, group map, CSR): the bind's weights in the bulk read's form
+        self.given = {}         # vertex -> its bones in its own group order, as given to a lazy bind (give_order)
         self.weight_checks = 0  # how often the weights were read back and compared (tests, the benchmark)
         self.mix = None         # the shape-key mix's buffer
         self._posed = None      # (mesh, armature) of the last pose(), evaluated: only to explain an error
@@ -296,24 +296,55 @@ class Skin:
         verts = obj.data.vertices
         if len(verts) != b.vertex_count:
             raise SkinlabError("'%s' has %d vertices, its bind %d: rebind" % (obj.name, len(verts), b.vertex_count))
-        offsets, bones = [0], []
-        for v in need:
-            for g in verts[v].groups:
-                gi = g.group
-                bi = gmap[gi] if gi < n_groups else -1
-                if bi >= 0:
-                    bones.append(bi)
-            offsets.append(len(bones))
+        orders = [own_order(verts[v], gmap, n_groups) for v in need]
         self.status.order_reads += len(need)
-        try:
-            with native.context().lock:
-                b.set_order(need, native.uint_array(offsets), native.uint_array(bones))
-        except SkinlabError:
+        if not self._set_orders(need, orders):
             # The weights moved since the bind (a script's vg.add, say): read them all again, in each vertex's order.
             self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.use_envelopes)
             self._make_bind(obj, keep_rest=True)
             if method == 'COR':
                 self.cor.ensure(self.bind, obj.data, native.context())
+
+    def _set_orders(self, vertices, orders):
+        """Give the lazy bind these vertices' own orders (tuples of bone indices, as own_order() reads them) and
+        remember them; False if the bind refuses (the weights changed since it was made)."""
+        offsets, bones = [0], []
+        for o in orders:
+            bones.extend(o)
+            offsets.append(len(bones))
+        try:
+            with native.context().lock:
+                self.bind.set_order(native.uint_array(vertices), native.uint_array(offsets), native.uint_array(bones))
+        except SkinlabError:
+            return False
+        self.given.update(zip(vertices, orders))
+        return True
+
+    def _orders_moved(self, obj, gmap, loop):
+        """A lazy bind knows the own order of the vertices give_order gave it, and no other: where a script changed
+        only the order of such a vertex's groups (a group removed and added again goes to the end), which no weight
+        compare sees, give the bind the new order. loop: the influences just read vertex by vertex, or None (read
+        those vertices here). True if an order changed (bound again if the bind refused it)."""
+        if not self.given or self.bind is None or not self.bind.lazy_order:
+            return False
+        verts, n_groups = obj.data.vertices, len(gmap)
+        moved, orders = [], []
+        for v, was in self.given.items():
+            if loop is not None:
+                off, bones = loop[0], loop[1]
+                now = tuple(bones[off[v]:off[v + 1]])
+            else:
+                now = own_order(verts[v], gmap, n_groups)
+            if now != was:
+                moved.append(v)
+                orders.append(now)
+        if not moved:
+            return False
+        if not self._set_orders(moved, orders):
+            self.inputs = Inputs.read(obj, armature_of(obj), bulk_ok=False, envelopes=self.plan.groups_optional)
+            self._make_bind(obj, keep_rest=True)
+        self.last = None
+        return True
 
     def deform_maps(self, obj, method, matrices, depsgraph=None, state=None):
         """Each vertex's affine map from the positions that come into Skinlab's modifier to its result (the
@@ -630,6 +661,8 @@ class Skin:
                     self.inputs = Inputs.read(obj, arm, bulk_ok=False, envelopes=self.plan.use_envelopes)
                 self.cor.check = True
                 rebind = keys = True
+            elif differ is not None:
+                self._orders_moved(obj, inputs.group_bone_map(obj, self.inputs.bone_names), loop)
             # A script may have moved a key's points (key_blocks[...].data[i].co, then mesh.update()): that tags
             # the mesh as a weight edit does, so the keys are read again with the weights (the values alone are
             # read every frame).
@@ -642,33 +675,25 @@ class Skin:
         """(differ, influences): do obj's vertex groups now differ from the bind's weights? Compared with what the
         driver read in bulk (groups.prefetch, for a big mesh with few groups), else read here vertex by vertex
         (cheaper than the bulk read for most meshes, and no evaluation), then also returned to bind from.
-        differ is None where nothing could be read (not in Object Mode)."""
+        differ is None where nothing could be read (not in Object Mode). The compare is the library's
+        (native.influences_differ): as sets a vertex where the bind's inputs came in group order (a bulk read, whose
+        own orders the lazy bind asks for where it needs them: _orders_moved), in sequence where they came in each
+        vertex's own order (the bind follows that order under Blender's DQS sign rule, so a change of it counts).
+        The driver reads in bulk only for binds of the first kind (_check_weights)."""
         x = self.inputs
         if obj.data.library is not None:
             return False, None  # a linked mesh's weights come from its library: nothing in this file sets them
         gmap = inputs.group_bone_map(obj, x.bone_names)
         if not any(b >= 0 for b in gmap):
             return False, None
+        mine = (x.offsets, x.bones, x.weights)
         bulk = groups.take(obj, gmap)
         if bulk is not None:
-            return tuple(bulk) != self._canonical(gmap), None
+            return native.influences_differ(bulk, mine, len(x.bone_names), ordered=x.ordered) is not None, None
         if obj.mode != 'OBJECT':
             return None, None
         loop = inputs.influences(obj.data, gmap)
-        if x.ordered:  # both in each vertex's own order, zero weights kept: an order change counts (DQS's signs)
-            return loop != (x.offsets, x.bones, x.weights), loop
-        return canonical(loop, gmap, len(x.bone_names)) != (x.offsets, x.bones, x.weights), loop
-
-    def _canonical(self, gmap):
-        """The bind's weights as the bulk read gives them (see canonical()), made once a bind where they were read
-        vertex by vertex."""
-        x = self.inputs
-        if not x.ordered:
-            return (x.offsets, x.bones, x.weights)
-        key = tuple(gmap)
-        if self.canon is None or self.canon[0] is not x or self.canon[1] != key:
-            self.canon = (x, key, canonical((x.offsets, x.bones, x.weights), gmap, len(x.bone_names)))
-        return self.canon[2]
+        return native.influences_differ(loop, mine, len(x.bone_names), ordered=x.ordered) is not None, loop
 
     def keys_moved(self, obj, depsgraph):
         """Have the shape-key values changed since the last write? (A geometry update of the mesh then may be
@@ -757,6 +782,7 @@ class Skin:
                 (mesh_eval, arm_eval))) from None
         self.bind_bone_rest = sp.bone_rest
         self.bind_dq_sign = obj.skinlab.dq_sign
+        self.given = {}
         st = self.status
         st.bind_count += 1
         st.vertices, st.bones, st.influences = (self.bind.vertex_count, self.bind.bone_count,
@@ -770,18 +796,16 @@ class Skin:
 AFTER_WRITE = []
 
 
-def canonical(influences, gmap, n_bones):
-    """CSR influences read vertex by vertex (each vertex's own order, zero weights kept) in the bulk read's form:
-    group order within a vertex, zero weights dropped (one pass over the influences, then the library)."""
-    off, bones, weights = influences
-    read = [g for g, b in enumerate(gmap) if b >= 0]
-    column = {gmap[g]: i for i, g in enumerate(read)}
-    n = len(off) - 1
-    dense = [array('f', bytes(4 * n)) for _ in read]
-    for v in range(n):
-        for k in range(off[v], off[v + 1]):
-            dense[column[bones[k]]][v] = weights[k]
-    return tuple(native.sparsify(dense, n, native.uint_array(gmap[g] for g in read), n_bones))
+def own_order(vertex, gmap, n_groups):
+    """vertex's deform bones (indices through gmap, the group -> bone map) in the order of its own entries
+    (`vertex.groups`), which Blender's DQS sign rule follows; zero weights kept, as inputs.influences keeps them."""
+    out = []
+    for g in vertex.groups:
+        gi = g.group
+        b = gmap[gi] if gi < n_groups else -1
+        if b >= 0:
+            out.append(b)
+    return tuple(out)
 
 
 def is_render(depsgraph):

@@ -341,6 +341,24 @@ SKL_API int32_t skl_deform_batch(skl_context *ctx, skl_batch_item *items, size_t
 SKL_API int32_t skl_sparsify_weights(size_t n_vertices, size_t n_groups, const float *const *groups,
                                      const uint32_t *group_bone, size_t n_bones, uint32_t *out_offsets,
                                      uint32_t *out_bones, float *out_weights, size_t capacity, size_t *out_count);
+
+/* Do two CSR influence sets over the same vertices hold the same influences (ABI 3)? The check of a script's weight
+ * edit: a = the vertex groups read now, b = what a bind was made of; either may come vertex by vertex (each vertex's
+ * own entry order, zero weights kept) or in bulk (skl_sparsify_weights' form: group order, zero weights dropped).
+ * Reads: a_offsets[n_vertices + 1] (starting at 0, never decreasing), a_bones[] and a_weights[] up to
+ *        a_offsets[n_vertices] (bones < n_bones; weights finite and >= 0); b_* the same.
+ * flags: 0 = each vertex's influences compared as a set of (bone, weight) pairs (a bone listed twice counts twice);
+ *        SKL_COMPARE_ORDER = also in the same order: what Blender's DQS sign rule follows. Either way an entry of
+ *        weight 0 counts as none (Blender's modifier skips it; a bulk read drops it), and weights compare exactly.
+ * Writes: *out_vertex, the first vertex whose influences differ, or n_vertices when none does.
+ * Errors (nothing written): SKL_ERR_NULL_ARGUMENT (offsets or out_vertex NULL, or a NULL array with entries),
+ * SKL_ERR_ALIGNMENT, SKL_ERR_OPTIONS (another flag), SKL_ERR_INVALID_SIZE (n_vertices 0 or above 2^31-1, n_bones 0
+ * or above SKL_MAX_BONES), SKL_ERR_OFFSETS, SKL_ERR_BONE_INDEX, SKL_ERR_NOT_FINITE, SKL_ERR_OUT_OF_RANGE (a negative
+ * weight), SKL_ERR_OUT_OF_MEMORY. */
+#define SKL_COMPARE_ORDER 1u
+SKL_API int32_t skl_influences_differ(size_t n_vertices, const uint32_t *a_offsets, const uint32_t *a_bones,
+                                      const float *a_weights, const uint32_t *b_offsets, const uint32_t *b_bones,
+                                      const float *b_weights, size_t n_bones, uint32_t flags, size_t *out_vertex);
 /* Deforms other positions than the bind's rest by one pose: a shape-key mix (skl_shapes_mix), or a mesh as other
  * deformers leave it. Everything but the input is the bind's: its weights, and for COR its centres (made from its
  * rest). Reads: positions[3*n_vertices] (finite, magnitude <= SKL_MAX_ABS_VALUE), bone_matrices[12*n_bones].

@@ -11,6 +11,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 import test_addon_rig as rig  # noqa: E402
 
+import math  # noqa: E402
 import unittest  # noqa: E402
 
 import bpy  # noqa: E402
@@ -157,6 +158,82 @@ class WeightsByScript(unittest.TestCase):
         bpy.context.view_layer.update()
         self.assertMatches('LBS', "after the next update")
         self.assertTrue(skinlab.status(self.obj)["status"].startswith("Skinning"))
+
+
+def order_rig():
+    """(mesh, armature): three bones on one axis and a strip of vertices each in the groups a, b, c (in that order,
+    weights 0.5, 0.3, 0.2), b and c posed 170 degrees either way about the axis, so that at every vertex two of its
+    bones are 340 degrees apart and Blender's DQS sign rule follows the order of the vertex's own groups."""
+    rig.clear_scene()
+    scene = bpy.context.scene
+    verts = [(0.3 * (1 + (i % 2)), 0.1 * (i % 3), 0.2 * i) for i in range(10)]
+    me = bpy.data.meshes.new("OrderMesh")
+    me.from_pydata(verts, [(i, i + 1) for i in range(9)], [])
+    obj = bpy.data.objects.new("Order", me)
+    scene.collection.objects.link(obj)
+    arm = bpy.data.objects.new("OrderRig", bpy.data.armatures.new("OrderRig"))
+    scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    for name in "abc":
+        eb = arm.data.edit_bones.new(name)
+        eb.head, eb.tail = (0, 0, 0), (0, 0, 2)
+    bpy.ops.object.mode_set(mode='OBJECT')
+    for name, w in zip("abc", (0.5, 0.3, 0.2)):
+        obj.vertex_groups.new(name=name).add(list(range(len(verts))), w, 'REPLACE')
+    mod = obj.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    for name, angle in (("b", 170.0), ("c", -170.0)):
+        pb = arm.pose.bones[name]
+        pb.rotation_mode = 'AXIS_ANGLE'
+        pb.rotation_axis_angle = (math.radians(angle), 0.0, 1.0, 0.0)
+    bpy.context.view_layer.objects.active = obj
+    bpy.context.view_layer.update()
+    return obj, arm
+
+
+class GroupOrderByScript(unittest.TestCase):
+    """A script that only changes the order of a vertex's groups (a group removed and added again with the same
+    weight goes to the end of `vertex.groups`) changes Blender's Preserve Volume result, and so must Skinlab's,
+    whether the skin was bound from the bulk read (lazily ordered) or vertex by vertex, and whether the check reads
+    in bulk or by the loop."""
+
+    def reorder(self, obj):
+        """Every vertex's groups from a, b, c to c, a, b, weights unchanged."""
+        idx = list(range(len(obj.data.vertices)))
+        for name, w in (("a", 0.5), ("b", 0.3)):
+            obj.vertex_groups[name].remove(idx)
+        for name, w in (("a", 0.5), ("b", 0.3)):
+            obj.vertex_groups[name].add(idx, w, 'REPLACE')
+
+    def test_order_change_is_seen(self):
+        driver = module("driver")
+        saved = driver.BULK_MIN_VERTICES
+        self.addCleanup(setattr, driver, "BULK_MIN_VERTICES", saved)
+        for prefetch in (True, False):
+            for bulk_check in (False, True):
+                with self.subTest(bound_in_bulk=prefetch, checked_in_bulk=bulk_check):
+                    driver.BULK_MIN_VERTICES = 0 if bulk_check else saved
+                    obj, arm = order_rig()
+                    diag = rig.diagonal(rig.rest(obj))
+                    skinlab.add(obj, method='DQS', prefetch=prefetch)
+                    bpy.context.view_layer.update()
+                    before = rig.blender_reference(obj, 'DQS')
+                    err = rig.max_error(rig.evaluated(obj), before) / diag
+                    self.assertLessEqual(err, rig.TOL['DQS'], "after Add: %.3g of the diagonal off" % err)
+                    self.assertEqual(module("skins").get(obj).inputs.ordered, not prefetch)
+                    binds = skinlab.status(obj)["bind_count"]
+                    self.reorder(obj)
+                    self.assertEqual([obj.vertex_groups[g.group].name for g in obj.data.vertices[0].groups],
+                                     ["c", "a", "b"])
+                    bpy.context.view_layer.update()
+                    after = rig.blender_reference(obj, 'DQS')
+                    self.assertGreater(rig.max_error(after, before) / diag, 0.1)  # the order moves Blender's result
+                    err = rig.max_error(rig.evaluated(obj), after) / diag
+                    self.assertLessEqual(err, rig.TOL['DQS'], "after the order change: %.3g of the diagonal off" % err)
+                    self.assertTrue(skinlab.status(obj)["status"].startswith("Skinning"))
+                    # A lazy bind takes the new orders as they are; a bind in vertex order is made again.
+                    self.assertEqual(skinlab.status(obj)["bind_count"], binds + (0 if prefetch else 1))
 
 
 if __name__ == "__main__":

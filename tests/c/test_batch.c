@@ -1,5 +1,6 @@
-/* test_batch.c - skl_deform_batch, skl_sparsify_weights and the influence order on demand (SKL_DQ_SIGN_BLENDER_LAZY,
- * skl_bind_order_needed, skl_bind_set_order), through the public ABI only. One behaviour a test. */
+/* test_batch.c - skl_deform_batch, skl_sparsify_weights, skl_influences_differ and the influence order on demand
+ * (SKL_DQ_SIGN_BLENDER_LAZY, skl_bind_order_needed, skl_bind_set_order), through the public ABI only. One behaviour
+ * a test. */
 #define TEST_SEED 4242u
 #include "check.h"
 
@@ -751,6 +752,100 @@ static void test_lazy_order_errors(void)
     skl_context_destroy(ctx);
 }
 
+/* skl_influences_differ: a vertex's influences read vertex by vertex (own order, zero weights kept) against the same
+ * in the bulk read's form (group order, zeros dropped) are equal as sets and differ in order; a weight, a bone or
+ * an influence more is found at its vertex; hostile input is refused with nothing written. */
+static void test_influences_differ(void)
+{
+    /* v0: (2, .5) (0, .25) | v1: (1, 0) (3, 1) | v2: nothing | v3: (1, .5) (1, .5) */
+    uint32_t ao[5] = {0, 2, 4, 4, 6}, ab[6] = {2, 0, 1, 3, 1, 1};
+    float aw[6] = {0.5f, 0.25f, 0.0f, 1.0f, 0.5f, 0.5f};
+    uint32_t bo[5] = {0, 2, 3, 3, 5}, bb[5] = {0, 2, 3, 1, 1};
+    float bw[5] = {0.25f, 0.5f, 1.0f, 0.5f, 0.5f};
+    size_t at = 99;
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_OK);
+    CHECK(at == 4);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, SKL_COMPARE_ORDER, &at), SKL_OK);
+    CHECK(at == 0); /* v0's two bones come in the other order */
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, ao, ab, aw, 4, SKL_COMPARE_ORDER, &at), SKL_OK);
+    CHECK(at == 4);
+    bw[2] = 0.75f; /* v1's weight */
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_OK);
+    CHECK(at == 1);
+    bw[2] = 1.0f;
+    bb[4] = 2; /* v3: a bone twice against two bones */
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_OK);
+    CHECK(at == 3);
+    bb[4] = 1;
+    aw[2] = 0.125f; /* v1 gains an influence */
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_OK);
+    CHECK(at == 1);
+    aw[2] = 0.0f;
+
+    /* many vertices: b = a with each vertex's entries reversed and its zero weights dropped */
+    const size_t n = 5000, nb = 40;
+    uint32_t *o1 = malloc((n + 1) * 4), *o2 = malloc((n + 1) * 4), *b1 = malloc(8 * n * 4), *b2 = malloc(8 * n * 4);
+    float *w1 = malloc(8 * n * 4), *w2 = malloc(8 * n * 4);
+    size_t e1 = 0, e2 = 0;
+    o1[0] = o2[0] = 0;
+    for (size_t v = 0; v < n; v++) {
+        const size_t k = rnd() % 9;
+        for (size_t j = 0; j < k; j++) {
+            b1[e1 + j] = (uint32_t)((v + 5 * j) % nb);
+            w1[e1 + j] = rnd() % 4 == 0 ? 0.0f : rndf(0.01f, 1.0f);
+        }
+        for (size_t j = k; j-- > 0;)
+            if (w1[e1 + j] > 0.0f) {
+                b2[e2] = b1[e1 + j];
+                w2[e2++] = w1[e1 + j];
+            }
+        e1 += k;
+        o1[v + 1] = (uint32_t)e1;
+        o2[v + 1] = (uint32_t)e2;
+    }
+    CHECK_RC(skl_influences_differ(n, o1, b1, w1, o2, b2, w2, nb, 0, &at), SKL_OK);
+    CHECK(at == n);
+    size_t v = 3 * n / 4;
+    while (o2[v + 1] - o2[v] < 2) v++; /* a vertex of two or more influences: their order differs */
+    CHECK_RC(skl_influences_differ(n, o1, b1, w1, o2, b2, w2, nb, SKL_COMPARE_ORDER, &at), SKL_OK);
+    CHECK(at <= v);
+    w2[o2[v]] = nextafterf(w2[o2[v]], 2.0f); /* one ulp at vertex v */
+    CHECK_RC(skl_influences_differ(n, o1, b1, w1, o2, b2, w2, nb, 0, &at), SKL_OK);
+    CHECK(at == v);
+
+    /* hostile input: an error, *out_vertex untouched */
+    at = 77;
+    CHECK_RC(skl_influences_differ(4, NULL, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_NULL_ARGUMENT);
+    CHECK_RC(skl_influences_differ(4, ao, NULL, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_NULL_ARGUMENT);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, NULL), SKL_ERR_NULL_ARGUMENT);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 2, &at), SKL_ERR_OPTIONS);
+    CHECK_RC(skl_influences_differ(0, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_INVALID_SIZE);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 0, 0, &at), SKL_ERR_INVALID_SIZE);
+    CHECK_RC(skl_influences_differ((size_t)1 << 40, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_INVALID_SIZE);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 3, 0, &at), SKL_ERR_BONE_INDEX);
+    CHECK_RC(skl_influences_differ(4, ao, ab, (float *)((char *)aw + 2), bo, bb, bw, 4, 0, &at), SKL_ERR_ALIGNMENT);
+    ao[2] = 1; /* decreasing */
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_OFFSETS);
+    ao[2] = 4;
+    bo[0] = 1;
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_OFFSETS);
+    bo[0] = 0;
+    bw[1] = NAN;
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_NOT_FINITE);
+    bw[1] = -0.5f;
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_ERR_OUT_OF_RANGE);
+    bw[1] = 0.5f;
+    CHECK(at == 77);
+    CHECK_RC(skl_influences_differ(4, ao, ab, aw, bo, bb, bw, 4, 0, &at), SKL_OK);
+    CHECK(at == 4);
+    free(o1);
+    free(o2);
+    free(b1);
+    free(b2);
+    free(w1);
+    free(w2);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -766,6 +861,7 @@ int main(int argc, char **argv)
     RUN(test_lazy_order_bitwise);
     RUN(test_lazy_order_bitwise_blocks);
     RUN(test_lazy_order_errors);
+    RUN(test_influences_differ);
     printf("%d passed, %d failed\n", g_passed, g_failed);
     return g_failed ? 1 : 0;
 }

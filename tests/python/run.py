@@ -314,7 +314,7 @@ class BindingTest(unittest.TestCase):
 
 
 class BatchTest(unittest.TestCase):
-    """skl_deform_batch and skl_sparsify_weights through the binding (core/native.py)."""
+    """skl_deform_batch, skl_sparsify_weights and skl_influences_differ through the binding (core/native.py)."""
 
     def test_batch_equals_single_and_fails_alone(self):
         import ctypes
@@ -348,6 +348,41 @@ class BatchTest(unittest.TestCase):
         self.assertEqual(list(w), [0.5, 0.5, 2.0, 1.0])
         with self.assertRaises(native.SkinlabError):
             native.sparsify([array('f', [float('nan')] * 3)], 3, native.uint_array([0]), 1)
+
+    def test_influences_differ_as_the_bulk_form(self):
+        # Influences read vertex by vertex (own order, zero weights kept) against the bulk read of the same groups
+        # (dense a group, then sparsify: group order, zeros dropped): equal as sets, not in order; any change of
+        # one weight is found at its vertex.
+        import random
+        rng = random.Random(7)
+        n, n_groups = 300, 9
+        gmap = [3, 0, native.NO_BONE, 5, 1, 4, 2, native.NO_BONE, 6]
+        off, bones, weights, dense = [0], [], [], [array('f', bytes(4 * n)) for _ in range(n_groups)]
+        for v in range(n):
+            for g in rng.sample(range(n_groups), rng.randint(0, 5)):
+                w = 0.0 if rng.random() < 0.2 else rng.uniform(0.01, 1.0)
+                dense[g][v] = w
+                if gmap[g] != native.NO_BONE:
+                    bones.append(gmap[g])
+                    weights.append(dense[g][v])
+            off.append(len(bones))
+        loop = (native.uint_array(off), native.uint_array(bones), array('f', weights))
+        bulk = native.sparsify(dense, n, native.uint_array(gmap), 7)
+        self.assertIsNone(native.influences_differ(loop, bulk, 7))
+        self.assertIsNone(native.influences_differ(bulk, loop, 7))
+        self.assertIsNone(native.influences_differ(loop, loop, 7, ordered=True))
+        first = next(v for v in range(n) if sorted(bones[off[v]:off[v + 1]]) != bones[off[v]:off[v + 1]]
+                     and all(weights[off[v]:off[v + 1]]))
+        self.assertLessEqual(native.influences_differ(loop, bulk, 7, ordered=True), first)
+        for v in (0, 17, n - 1):
+            if off[v + 1] > off[v]:
+                changed = array('f', weights)
+                changed[off[v]] += 0.25
+                self.assertEqual(native.influences_differ((loop[0], loop[1], changed), bulk, 7), v)
+        with self.assertRaises(native.SkinlabError):
+            native.influences_differ(loop, bulk, 6)  # bone 6 out of range
+        with self.assertRaises(native.SkinlabError):
+            native.influences_differ(loop, (bulk[0][:-1], bulk[1], bulk[2]), 7)  # another vertex count
 
 
 class LibraryLoadTest(unittest.TestCase):
