@@ -159,6 +159,10 @@ def helper_of(obj):
     h = obj.skinlab.helper
     if h is None or h.type != 'MESH':
         return None
+    if h.library is not None or h.data.library is not None:
+        # A helper linked from a library (the character was written to it skinned, and its override points at the
+        # library's helper): this file cannot write its mesh, so obj makes a local one of its own.
+        return None
     owner = h.get(_OWNER)
     if owner != obj.name:
         claimed = bpy.data.objects.get(owner) if owner else None
