@@ -168,6 +168,9 @@ def helper_of(obj):
         claimed = bpy.data.objects.get(owner) if owner else None
         if claimed is not None and claimed != obj and claimed.skinlab.helper == h:
             return None  # the original's
+        mod = find_modifier(obj)
+        if mod is None or mod.node_group is None or mod.node_group.get(_HELPER_MARK) != h.name:
+            return None  # a copy's pointer to a helper it does not read (its original deleted since)
         h[_OWNER] = obj.name  # obj was renamed: still its own
     return h
 

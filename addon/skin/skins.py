@@ -468,6 +468,13 @@ class Skin:
             self.last = None
             self.status.set("Paused in Edit Mode")
             return False
+        if obj.data.is_editmode and output.helper_of(obj) is None:
+            # A linked duplicate has the shared mesh in Edit Mode: its attributes are out of reach until it leaves
+            # (Blender shows the edit mesh, with the attribute as last written); the rest and weights are read then.
+            self.invalidate(WEIGHTS)
+            self.last = None
+            self.status.set("Paused while its mesh is in Edit Mode (shared with another object)")
+            return False
         if self.last_mode in ('EDIT', 'WEIGHT_PAINT', 'SCULPT') and mode != self.last_mode:
             self.invalidate(WEIGHTS)
         self.last_mode = mode
