@@ -754,6 +754,10 @@ class Skin:
         weights = (x.offsets, x.bones, x.weights)
         if p.envelopes:
             weights = stack.weights_at(at, mathutil.matrix34(a.inverted_safe()), x, src_arm, p, table)
+            # Measured in armature space: moving or scaling the mesh against its rig weighs it anew, and the bind
+            # must take the new weights (it kept the old ones when only the placement had changed).
+            if self.bind_weights is None or tuple(weights) != tuple(self.bind_weights):
+                reweigh = True
         self.bind_weights, self.envelope_key = weights, envelope_key
         self.bbone = bbone.expand(src_arm, names, at, *weights, a.inverted_safe())
         if self.bbone is not None:

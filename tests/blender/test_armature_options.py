@@ -118,6 +118,31 @@ class ArmatureOptions(unittest.TestCase):
         stackref.check(self, skinlab, obj, arm, "envelopes and vertex groups",
                        setter(mod, "use_bone_envelopes", False), held=())
 
+    def test_envelopes_follow_the_object_moved(self):
+        # Envelope weights are measured in armature space: scaling or moving the mesh against its rig weighs every
+        # vertex anew, on Skinlab's side too (soak: the CI soak's object_transform at seed 6 on 5.2.2). The twin:
+        # the same mesh under Blender's own modifier, moved the same way.
+        obj, arm = stackref.tube()
+        envelopes(arm)
+        mod = obj.modifiers["Armature"]
+        mod.use_vertex_groups = False
+        mod.use_bone_envelopes = True
+        twin = obj.copy()
+        twin.data = obj.data.copy()
+        bpy.context.scene.collection.objects.link(twin)
+        bpy.context.scene.frame_set(4)
+        skinlab.add(obj, method='LBS', armature=arm)
+        diag = stackref.ref.bbox_diagonal(stackref.ref.rest_positions(obj))
+        before = stackref.ref.evaluated_positions(twin)
+        for o in (obj, twin):
+            o.location = (0.3, -0.2, 0.1)
+            o.scale = (1.4, 1.4, 1.4)
+        bpy.context.view_layer.update()
+        want = stackref.ref.evaluated_positions(twin)
+        self.assertGreater(stackref.ref.max_distance(want, before)[0] / diag, 1e-2)
+        err = stackref.ref.max_distance(stackref.ref.evaluated_positions(obj), want)[0] / diag
+        self.assertLessEqual(err, stackref.TOL['LBS'], "moved and scaled: %.3g of the diagonal off Blender's" % err)
+
     def test_envelope_multiply(self):
         obj, arm = stackref.tube()
         envelopes(arm, head=0.2, tail=0.2, dist=0.3)
