@@ -283,11 +283,13 @@ def on_save_post(*args):
 
 
 def take_back_all():
-    """Skinlab's modifiers on again where a save handed them over (objects whose result this file can hold)."""
+    """Skinlab's modifiers on again where a save handed them over (or the add-on, when it was disabled). An object
+    whose result needs a helper it has not got yet (a library override skinned in its library, or hidden until
+    now) gets one at its next update, which follows at once after a load, an enable or an undo: left handed over,
+    it showed Blender's modifier under a panel saying Skinlab, and a later undo took it back with the eye it had
+    at the save."""
     for obj in bpy.data.objects:
         if obj.type == 'MESH' and obj.library is None and obj.skinlab.handed_over:
-            if output.needs_helper(obj) and output.helper_of(obj) is None:
-                continue  # its Skinlab modifier came from a library and reads a linked mesh: Blender's stays
             try:
                 output.take_back(obj)
             except (RuntimeError, ReferenceError, AttributeError) as ex:

@@ -518,7 +518,10 @@ def take_back(obj):
     arm_mod = stood_in_modifier(obj, shown=True)
     if not s.handed_over or mod is None:
         return False
-    mod.show_viewport, mod.show_render = s.live_show_viewport, s.live_show_render
+    if arm_mod is not None:  # its eye is the skinning's while handed over (the user may have set it since)
+        mod.show_viewport, mod.show_render = arm_mod.show_viewport, arm_mod.show_render
+    else:
+        mod.show_viewport, mod.show_render = s.live_show_viewport, s.live_show_render
     if arm_mod is not None:
         arm_mod.show_viewport = arm_mod.show_render = False
         if s.detached and arm_mod.object is not None:

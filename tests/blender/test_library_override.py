@@ -177,6 +177,22 @@ class OverrideTest(unittest.TestCase):
         self.assertGreater(rig.max_error(got, rig.rest(self.obj)) / self.diag, 0.05, "not posed")
         self.assertLess(rig.max_error(got, rig.blender_reference(self.obj, 'LBS')), 1e-6)
 
+    def test_skinned_in_the_library_opens_skinned(self):
+        # The library file was saved with Skinlab (handed over to Blender's modifier in the file, as every save
+        # does): the shot that overrides it opens with Skinlab skinning it, on a local helper.
+        write_library(skinned='DQS')
+        self.obj, self.arm = link_character()
+        bpy.ops.wm.save_as_mainfile(filepath=SHOT)
+        bpy.ops.wm.open_mainfile(filepath=SHOT)
+        self.obj, self.arm = scene_character()
+        self.assertFalse(self.obj.skinlab.handed_over)
+        self.assertTrue(self.obj.modifiers["Skinlab"].show_viewport)
+        self.assertFalse(self.obj.modifiers["Armature"].show_viewport)
+        rig.pose_rig(self.arm, 0.9)
+        helper = self.obj.skinlab.helper
+        self.assertTrue(helper is not None and helper.library is None, helper)
+        self.assertMatches('DQS', "opened")
+
     def test_linked_without_override_is_refused(self):
         empty_file()
         obj, arm = link_character(override=False)
