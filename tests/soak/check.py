@@ -21,6 +21,14 @@ import world
 
 TOL = {'LBS': 1e-5, 'DQS': 1e-4}
 
+# Modifiers after the skinning whose result depends on the normals of what comes in: a Displace along the normals
+# turns the float rounding between Skinlab's skin and Blender's (3e-7 of the diagonal) into 1e-5 and more (a
+# normal is a difference of positions over an edge's length). Where only they part the two sides, by no more than
+# LOOSE of the diagonal, the skinning is compared with them off on both sides; a real divergence (Skinlab in the
+# wrong place of the stack, a wrong pose) is far above LOOSE, or shows with them off too.
+AMPLIFIERS = frozenset(('DISPLACE',))
+LOOSE = 1e-3
+
 # Modifier kinds that only move vertices or edit weights (the vertex count stays).
 DEFORM_ONLY = frozenset((
     'ARMATURE', 'CAST', 'CURVE', 'DISPLACE', 'HOOK', 'LAPLACIANDEFORM', 'LATTICE', 'MESH_DEFORM', 'SHRINKWRAP',
@@ -215,6 +223,35 @@ def _error(s, t, ps, pt):
     return max_distance(world_points(s, ps), world_points(t, pt))
 
 
+def _amplifiers_after(obj, skinning):
+    mods = list(obj.modifiers)
+    if skinning is None or skinning not in mods:
+        return None
+    return [m for m in mods[mods.index(skinning) + 1:] if m.type in AMPLIFIERS and m.show_viewport]
+
+
+def _without_amplifiers(s, t):
+    """The error between the two sides with the AMPLIFIERS after the skinning off on both (each side's skinning:
+    Skinlab's modifier, else its Armature modifier; the twin's Armature modifier), or None where the two sides have
+    not the same such modifiers."""
+    sk = world.skinlab_modifier(s) if world.skinlab_active(s) else world.armature_modifier(s)
+    a_s = _amplifiers_after(s, sk)
+    a_t = _amplifiers_after(t, world.armature_modifier(t))
+    if not a_s or a_s is None or a_t is None or [m.name for m in a_s] != [m.name for m in a_t]:
+        return None
+    off = a_s + a_t
+    try:
+        for m in off:
+            m.show_viewport = False
+        world.update()
+        dg = bpy.context.evaluated_depsgraph_get()
+        return _error(s, t, positions(s, dg), positions(t, dg))[0]
+    finally:
+        for m in off:
+            m.show_viewport = True
+        world.update()
+
+
 def check_pairs(stats=None):
     """Failures of the scene as it is now (a list of Failure)."""
     world.update()
@@ -256,6 +293,12 @@ def check_pairs(stats=None):
             ps, pt = positions(s, dg), positions(t, dg)
             err, where = _error(s, t, ps, pt)
         active = sk is not None and world.skinlab_active(s)
+        if tol < err <= LOOSE * diag:
+            e2 = _without_amplifiers(s, t)
+            if e2 is not None and e2 <= tol:
+                if stats is not None:
+                    stats["amplified"] = stats.get("amplified", 0) + 1
+                err = e2
         st = sk.status(s) if active else None
         if stats is not None:
             stats["compared"] = stats.get("compared", 0) + 1
