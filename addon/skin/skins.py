@@ -921,6 +921,9 @@ def invalidate_all():
     for s in _skins.values():
         s.invalidate(WEIGHTS, ARMATURE)
         s.last = None
+        # Undo gives the bones and the vertex groups back together: a bone name that differs from the last look is
+        # not a rename to follow (following it renamed the groups back after Blender restored them).
+        s.bone_list = None
 
 
 def clear():
