@@ -24,6 +24,7 @@ _MARK = "skinlab_node_group"  # custom property that tells our node group from a
 _AFFINE_MARK = "skinlab_affine_node_group"  # the same for stack.py's node group (the AFFINE output mode)
 _HELPER_MARK = "skinlab_helper"  # on a helper's node group: the helper object's name
 _OWNER = "skinlab_owner"  # on a helper object: the name of the object whose result it holds
+_MESH_OWNER = "skinlab_mesh_owner"  # on a shared mesh: the object whose result its own attribute holds
 
 # What a modifier before Skinlab does to the mesh (stack.py reads the stack with these): one that moves vertices is
 # skinned as Blender skins it; one that edits weights would change what Skinlab reads from the vertex groups; any
@@ -127,16 +128,31 @@ def mesh_is_linked(obj):
 
 def shares_attribute(obj):
     """Another skinned object without a helper keeps its result in obj's mesh's own attribute, and it comes first:
-    it is skinned while obj is not (yet), or its name sorts before obj's (the original before its linked
-    duplicates, which are named after it)."""
+    it is the one that last wrote the shared mesh (_MESH_OWNER, kept by claim_mesh), or, with none such, it is
+    skinned while obj is not (yet), or its name sorts before obj's (the original before its linked duplicates,
+    which are named after it)."""
     mesh = obj.data
     if mesh.users <= 1:
         return False
     others = [o.name_full for o in bpy.data.objects if o != obj and o.type == 'MESH' and o.data == mesh
               and find_modifier(o) is not None and helper_of(o) is None]
+    if not others:
+        return False
+    owner = mesh.get(_MESH_OWNER)
+    if owner == obj.name_full:
+        return False
+    if owner in others:
+        return True  # e.g. a plain Duplicate that left the copy on the old shared mesh: the newcomer yields
     if find_modifier(obj) is None:
-        return bool(others)
+        return True
     return any(name < obj.name_full for name in others)
+
+
+def claim_mesh(obj):
+    """obj writes its result into its own mesh, which other objects share: remember it there (shares_attribute)."""
+    mesh = obj.data
+    if mesh.users > 1 and mesh.library is None and mesh.get(_MESH_OWNER) != obj.name_full:
+        mesh[_MESH_OWNER] = obj.name_full
 
 
 def needs_helper(obj):

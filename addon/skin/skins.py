@@ -449,6 +449,8 @@ class Skin:
         mesh = output.target_mesh(obj)  # obj's own, or its helper's (a linked or shared mesh)
         if mesh != obj.data and len(mesh.vertices) != len(obj.data.vertices):
             output.fit_helper(obj, len(obj.data.vertices))  # vertices added or deleted in Edit Mode
+        elif mesh == obj.data:
+            output.claim_mesh(obj)  # a shared mesh: the others sharing it take helpers (output.shares_attribute)
         if self.plan.output == stack.AFFINE:
             stack.write_maps(mesh, result)
         else:
