@@ -424,7 +424,7 @@ def _write(p):
         if attr is None:
             raise TypeError
         attr.data.foreach_set('vector', p.out)
-    except (TypeError, AttributeError, RuntimeError):
+    except (TypeError, ValueError, AttributeError, RuntimeError):  # foreach_set's size errors differ by version
         p.entry.write(p.obj, p.out)  # checks the vertex count, makes the attribute again
         return
     mesh.update_tag()

@@ -9,7 +9,8 @@ on frames 1-4). Frames are stepped by a timer (bpy.app.timers, scene.frame_set, 
 which redraws the 3D viewport before the next step: Mesa's llvmpipe under Xvfb, drawing costs what it costs there,
 for every configuration alike). screen.animation_play was tried first: under Xvfb it advanced one frame and
 stopped (Blender 3.4.1). Frames are counted by a frame_change_post handler over the last `--seconds` of each run,
-after one second of warm-up; configurations in two rounds, opposite orders.
+after a warm-up of at least one second and three frames (the first update after an Add checks what Add wrote, once);
+configurations in two rounds, opposite orders.
 """
 import argparse
 import json
@@ -24,6 +25,7 @@ sys.path.insert(0, HERE)
 import bench_shot as shot  # noqa: E402
 
 CONFIGS = ("armature_lbs", "skinlab_lbs", "armature_pv", "skinlab_dqs")
+WARMUP_S, WARMUP_FRAMES = 1.0, 3  # before the timed seconds: at least this long and this many frames
 
 
 def parse_args():
@@ -74,14 +76,16 @@ def step():
                 return None
             set_config(q[0], STATE["skinlab"], STATE["objs"])
             STATE["frames"], STATE["t"] = 0, []
-            STATE["phase"], STATE["start"] = "playing", time.perf_counter()
+            STATE["phase"], STATE["start"], STATE["timed"] = "playing", time.perf_counter(), None
             return 0.0
         now = time.perf_counter()
-        if now - STATE["start"] < 1.0 + ARGS.seconds:
+        if STATE["timed"] is None and now - STATE["start"] >= WARMUP_S and STATE["frames"] >= WARMUP_FRAMES:
+            STATE["timed"] = now  # warm: the first frames after an Add pay its one-time checks
+        if STATE["timed"] is None or now - STATE["timed"] < ARGS.seconds:
             scene.frame_set(1 + scene.frame_current % shot.N_FRAMES)
             return 0.0
         cfg = q.pop(0)
-        start = STATE["start"] + 1.0
+        start = STATE["timed"]
         kept = [x for x in STATE["t"] if x >= start]
         fps = (len(kept) - 1) / (kept[-1] - kept[0]) if len(kept) > 1 else 0.0
         STATE["results"].setdefault(cfg, []).append(fps)
