@@ -189,14 +189,19 @@ class Skin:
             # Another object under the same name (deleted and made again), or the same one after undo: re-read once.
             self.stale.add(WEIGHTS)
             self.token = token
+        # A geometry update of the mesh (GROUPS): a script may have set weights, the mask group's among them.
+        groups_check = GROUPS in self.stale
         rebind = self._read_inputs(obj, arm)
         rebind = self.blend.refresh(obj, WEIGHTS in self.stale or rebind) or rebind
         x = self.input_x if self.plan.readback else None
         if (x is None) != (self.bind_x is None) or (x is not None and x != self.bind_x):
             rebind = True  # the bind is made at the positions that came in
         mask_for = (self.plan.mask_group, self.plan.invert)
-        if WEIGHTS in self.stale or mask_for != self.mask_for or self.bind is None:
-            self.mask, self.mask_for = stack.mask_weights(obj, self.plan), mask_for
+        if WEIGHTS in self.stale or groups_check or mask_for != self.mask_for or self.bind is None:
+            mask = stack.mask_weights(obj, self.plan)
+            if mask != self.mask:
+                self.last = None  # the same pose, a new mask: write again
+            self.mask, self.mask_for = mask, mask_for
         rebind = rebind or obj.skinlab.dq_sign != self.bind_dq_sign
         self.stale.discard(WEIGHTS)
         src_mesh, src_arm = mesh_eval or obj, arm_eval or arm
