@@ -288,6 +288,10 @@ def check_pairs(stats=None):
             # may show either: what Blender shows now, or what it shows once the twin is evaluated afresh.
             t.data.update_tag()
             t.update_tag()
+            if sk is None or not world.skinlab_active(s):
+                # Skinlab off: the skin side is Blender's own modifier too, as stale as the twin may be.
+                s.data.update_tag()
+                s.update_tag()
             world.update()
             dg = bpy.context.evaluated_depsgraph_get()
             ps, pt = positions(s, dg), positions(t, dg)
