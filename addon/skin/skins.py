@@ -489,8 +489,9 @@ class Skin:
             self.last = None  # deform when it is shown again
             return False
         mesh = output.target_mesh(obj)
-        if written is not None and mesh.as_pointer() in written:
-            return False  # a linked duplicate that agrees was just written
+        if (written is not None and mesh.as_pointer() in written
+                and not (output.needs_helper(obj) and output.helper_of(obj) is None)):
+            return False  # a linked duplicate that agrees was just written (one that needs a helper goes on)
         t0 = time.perf_counter()
         self.depsgraph = depsgraph
         try:
