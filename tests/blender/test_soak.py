@@ -3,10 +3,11 @@ checked against Blender's own Armature modifier (tests/soak/README.md). It fails
 setup the add-on claims, add-on exception or handler traceback, crash or hang, change of the rest coordinates, or
 status that says "Skinning" over a wrong result.
 
-    tools/blender.sh run sid -b --factory-startup --python-exit-code 1 --python tests/blender/soak_ci.py
+    tools/blender.sh run sid -b --factory-startup --python-exit-code 1 --python tests/blender/test_soak.py
 
-It is not in ./build.sh test while the bugs in tests/soak/pending/ are open (each makes it fail); once they are
-fixed it becomes tests/blender/test_soak.py (run.sh picks up test_*.py).
+tests/blender/run.sh runs it inside ./build.sh test on every Blender (it was tests/blender/soak_ci.py, kept out of
+CI while tests/soak/pending/ held open bugs; pending/ is empty now: a new bug it finds is shrunk to a reproducer
+in the failure message, and goes into tests/soak/found/ with its fix).
 
 The steps run in child Blenders (tests/soak/driver.py), so that a crash is caught and shrunk instead of ending this
 file. Any failure prints its reproducer's path (build/test-scratch/blender-X.Y/soak/); the figures are in
