@@ -250,6 +250,12 @@ def status(obj):
     last_deform_ms, deform_count, bind_count, active, cor_count, cor_ms)."""
     obj = _mesh_object(obj)
     active = output.find_modifier(obj) is not None
+    if active and obj.skinlab.handed_over:
+        active = driver.take_back_early(obj)
+        if not active:
+            return {"status": "Handed over to Blender's Armature modifier until the next update",
+                    "error": False, "vertices": 0, "bones": 0, "influences": 0, "last_deform_ms": 0.0,
+                    "deform_count": 0, "bind_count": 0, "active": False}
     skin = skins.peek(obj)
     if skin is None:
         return {"status": "Not bound yet", "error": False, "vertices": 0, "bones": 0, "influences": 0,

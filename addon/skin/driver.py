@@ -353,6 +353,22 @@ def enabled():
     bpy.app.timers.register(_refresh_when_enabled, first_interval=0.0)
 
 
+def take_back_early(obj):
+    """obj is still handed over to Blender's Armature modifier while the add-on is on (it was enabled with
+    Blender's data out of reach: addon_utils.enable registers so, from a script too, and in a background session
+    no timer runs before the script goes on). Where the data can be written (a script asking skinlab.status), take
+    obj back now, so that what status says and the eye the user sets next are Skinlab's modifier's; the full
+    take-on still follows at the next update. Returns True if obj is Skinlab's now."""
+    if not obj.skinlab.handed_over:
+        return True
+    if not _pending:
+        return False
+    try:
+        return output.take_back(obj)
+    except (AttributeError, RuntimeError):  # a panel's draw: no writes there; the update takes it back
+        return False
+
+
 def _take_on_pending():
     if _pending:
         _refresh_when_enabled()

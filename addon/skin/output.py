@@ -534,8 +534,12 @@ def take_back(obj):
     arm_mod = stood_in_modifier(obj, shown=True)
     if not s.handed_over or mod is None:
         return False
-    if arm_mod is not None:  # its eye is the skinning's while handed over (the user may have set it since)
-        mod.show_viewport, mod.show_render = arm_mod.show_viewport, arm_mod.show_render
+    if arm_mod is not None:
+        # Its eye is the skinning's while handed over: hand_over gave it Skinlab's (live_show_*) and turned
+        # Skinlab's off. The eye the user changed since wins: the Armature modifier's if it differs from what it
+        # was given, else Skinlab's if the user turned that on; never one the user turned off shown again.
+        mod.show_viewport = _eye_since(arm_mod.show_viewport, s.live_show_viewport, mod.show_viewport)
+        mod.show_render = _eye_since(arm_mod.show_render, s.live_show_render, mod.show_render)
     else:
         mod.show_viewport, mod.show_render = s.live_show_viewport, s.live_show_render
     if arm_mod is not None:
@@ -546,6 +550,12 @@ def take_back(obj):
     s.detached = False
     s.handed_over = False
     return True
+
+
+def _eye_since(arm_eye, given, own_eye):
+    if arm_eye != given:
+        return arm_eye  # set on the Armature modifier since the hand-over
+    return arm_eye or own_eye  # Skinlab's, off since the hand-over, turned on since
 
 
 def remove_modifier(obj):

@@ -188,6 +188,54 @@ class LiveTest(unittest.TestCase):
         bpy.context.scene.frame_set(1)
         self.assertMatches('DQS', "add-on enabled again")
 
+    def test_eyes_set_right_after_enabling(self):
+        """Enabling registers with Blender's data out of reach (addon_utils.enable, from a script too), so what the
+        disable handed over to Blender's Armature modifier is taken back late: the eye the user set since, on
+        either modifier, is the one the skinning keeps; one turned off never shows again."""
+        obj, _ = objects()
+        skinlab.add(obj, method='DQS')
+        bpy.context.scene.frame_set(10)
+        self.assertMatches('DQS', "added")
+        skinned = rig.evaluated(obj)
+
+        def cycle(while_off=None):
+            addon_utils.disable("skinlab", default_set=True)
+            try:
+                if while_off is not None:
+                    while_off(bpy.data.objects["Rig"])
+            finally:
+                sl = common.enable_addon()
+            return sl, bpy.data.objects["Rig"]
+
+        # 1) A script asks status right after enabling: Skinlab's (taken back), and the eye it turns off then stays
+        # off (it went to the hidden Skinlab modifier, and the take-back gave it the Armature modifier's: on).
+        sl, obj = cycle()
+        self.assertTrue(sl.status(obj)["active"])
+        obj.modifiers["Skinlab"].show_viewport = False
+        bpy.context.view_layer.update()
+        bpy.context.scene.frame_set(10)
+        self.assertFalse(obj.modifiers["Skinlab"].show_viewport)
+        self.assertFalse(obj.modifiers["Armature"].show_viewport)
+        self.assertLess(rig.max_error(rig.evaluated(obj), self.rest) / self.diag, 1e-6)  # nothing skins it
+        obj.modifiers["Skinlab"].show_viewport = True
+        bpy.context.view_layer.update()
+        # 2) The Armature modifier's eye turned off while the add-on was off: off after the (late) take-back.
+        sl, obj = cycle(lambda o: setattr(o.modifiers["Armature"], "show_viewport", False))
+        bpy.context.view_layer.update()
+        self.assertFalse(obj.modifiers["Skinlab"].show_viewport)
+        self.assertFalse(obj.modifiers["Armature"].show_viewport)
+        self.assertTrue(sl.status(obj)["active"])
+        # 3) Skinlab's own eye turned on while handed over (the Armature modifier's left as the hand-over set it).
+        obj.modifiers["Skinlab"].show_viewport = True
+        bpy.context.view_layer.update()
+        sl, obj = cycle(lambda o: setattr(o.modifiers["Skinlab"], "show_viewport", True))
+        bpy.context.view_layer.update()
+        bpy.context.scene.frame_set(1)
+        bpy.context.scene.frame_set(10)
+        self.assertTrue(obj.modifiers["Skinlab"].show_viewport)
+        self.assertFalse(obj.modifiers["Armature"].show_viewport)
+        self.assertLess(rig.max_error(rig.evaluated(obj), skinned) / self.diag, rig.TOL['DQS'])
+
 
 if __name__ == "__main__":
     common.main()
