@@ -443,7 +443,12 @@ def use_output(obj, mod, mode):
         return
     mod.node_group = output.helper_node_group(helper) if helper is not None else output.node_group()
     target = output.target_mesh(obj)
-    for mesh in (obj.data,) if target == obj.data else (obj.data, target):
+    meshes = [target]
+    # obj's own mesh too (maps left there from before it had a helper), unless another object that shares it keeps
+    # its result there: a linked duplicate whose stack no longer needs the maps must not take its original's.
+    if target != obj.data and not output.shares_attribute(obj):
+        meshes.append(obj.data)
+    for mesh in meshes:
         if mesh.library is None:
             remove_maps(mesh)
 
