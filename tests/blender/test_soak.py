@@ -5,9 +5,9 @@ status that says "Skinning" over a wrong result.
 
     tools/blender.sh run sid -b --factory-startup --python-exit-code 1 --python tests/blender/test_soak.py
 
-tests/blender/run.sh runs it inside ./build.sh test on every Blender (it was tests/blender/soak_ci.py, kept out of
-CI while tests/soak/pending/ held open bugs; pending/ is empty now: a new bug it finds is shrunk to a reproducer
-in the failure message, and goes into tests/soak/found/ with its fix).
+tests/blender/run.sh runs it inside ./build.sh test on every Blender. A bug it finds is shrunk to a reproducer named
+in the failure message; it goes into tests/soak/found/ with its fix. tests/soak/pending/ holds the open bugs that
+the long run (./build.sh soak, fresh seeds) found and these fixed seeds do not reach.
 
 The steps run in child Blenders (tests/soak/driver.py), so that a crash is caught and shrunk instead of ending this
 file. Any failure prints its reproducer's path (build/test-scratch/blender-X.Y/soak/); the figures are in
