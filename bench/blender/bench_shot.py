@@ -399,7 +399,6 @@ def c_deform_offline(skinlab, objs, method):
 def run_block(blk, objs, probe, budget, refs, ref_key, skinlab=None, method=None):
     """Time frame changes cycling the keyed frames. refs[ref_key][frame][name]: reference positions (recorded when
     missing, else compared)."""
-    scene, view_layer = bpy.context.scene, bpy.context.view_layer
     start = time.perf_counter()
     last = None
     seen = set()

@@ -13,7 +13,6 @@ import test_addon_rig as rig  # noqa: E402
 
 import subprocess  # noqa: E402
 import unittest  # noqa: E402
-from array import array  # noqa: E402
 
 import bpy  # noqa: E402
 

@@ -10,7 +10,6 @@ import test_addon_rig as rig  # noqa: E402
 import unittest  # noqa: E402
 
 import bpy  # noqa: E402
-from mathutils import Quaternion  # noqa: E402
 
 skinlab = common.enable_addon()
 from skinlab.core import native  # noqa: E402

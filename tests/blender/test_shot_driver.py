@@ -3,7 +3,6 @@
 Every check holds the batch's result against the per-object path it replaces (skinlab.deform: the pose read bone by
 bone in Python, one library call), bit for bit, and against Blender's own Armature modifier within the reference
 tolerances."""
-import math
 import os
 import struct
 import sys

@@ -5,7 +5,6 @@ Standalone: `python3 tests/python/test_pinocchio_parse.py` prints `N passed, 0 f
 It reads the real rig in data/pinocchio/cesiumman and malformed copies written to build/test-scratch/python/.
 """
 import importlib
-import math
 import os
 import shutil
 import sys

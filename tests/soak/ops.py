@@ -12,7 +12,7 @@ import os
 
 import bmesh
 import bpy
-from mathutils import Euler, Matrix, Quaternion, Vector
+from mathutils import Quaternion, Vector
 
 import check
 import scene as scenes

@@ -13,7 +13,7 @@ import math
 import random
 
 import bpy
-from mathutils import Euler, Quaternion, Vector
+from mathutils import Quaternion, Vector
 
 import world
 
